@@ -1,0 +1,199 @@
+#include "core_loop.hpp"
+
+#include <algorithm>
+
+#include "pitseg/daemon/clock.hpp"
+
+namespace pitseg::daemon::detail {
+
+namespace {
+
+std::int64_t steady_clock_ns() noexcept { return mono_ns(); }
+
+// Degraded states a frame's report shows.
+std::uint32_t frame_flags(const core::FrameReport& r, const core::FrameMeta& m, bool have_map) noexcept {
+  std::uint32_t f = 0;
+  using R = core::FallbackReason;
+  switch (r.fallback) {
+    case R::kNone: break;
+    case R::kNoNav:
+    case R::kNavGap: f |= PITSEG_FLAG_NO_NAV; break;
+    case R::kNavQuality: f |= PITSEG_FLAG_NO_RTK; break;
+    case R::kNoMap: f |= PITSEG_FLAG_NO_MAP; break;
+    case R::kLowCoverage: f |= PITSEG_FLAG_LOW_COVERAGE; break;
+    case R::kRegistrationFailed: f |= PITSEG_FLAG_REGISTRATION_FAILED; break;
+  }
+  if (r.fallback != R::kNone) f |= PITSEG_FLAG_FALLBACK;
+  const bool pose_ok = r.pose_status == core::PoseStatus::kInterpolated || r.pose_status == core::PoseStatus::kExtrapolated;
+  if (!pose_ok) f |= PITSEG_FLAG_NO_NAV;
+  if (pose_ok && static_cast<int>(r.fix) < static_cast<int>(core::NavFix::kRtkFloat)) f |= PITSEG_FLAG_NO_RTK;
+  if (!have_map) f |= PITSEG_FLAG_NO_MAP;
+  if (m.packets_missing > 0) f |= PITSEG_FLAG_FRAME_INCOMPLETE;
+  return f;
+}
+
+// Flags that describe the current state, not one frame's accident.
+constexpr std::uint32_t kPersistent = PITSEG_FLAG_NO_NAV | PITSEG_FLAG_NO_RTK | PITSEG_FLAG_NO_MAP |
+                                      PITSEG_FLAG_REGISTRATION_FAILED | PITSEG_FLAG_FALLBACK |
+                                      PITSEG_FLAG_LOW_COVERAGE | PITSEG_FLAG_NAV_LATE | PITSEG_FLAG_MAP_ERROR;
+
+}  // namespace
+
+CoreLoop::CoreLoop(Shared& s, const core::Rig& rig, std::unique_ptr<config::FileTileLoader> loader,
+                   std::unique_ptr<core::PriorMap> map)
+    : s_(s), rig_(rig), loader_(std::move(loader)), map_(std::move(map)), poses_([&] {
+        core::PoseBufferConfig c;
+        c.capacity = s.cfg.core.pose_buffer;
+        return c;
+      }()) {
+  segmenter_ = std::make_unique<core::Segmenter>(config::to_segmenter_config(s_.cfg.core.segmenter), rig_,
+                                                 map_.get(), &steady_clock_ns);
+}
+
+CoreLoop::~CoreLoop() = default;
+
+void CoreLoop::release_frame(std::uint32_t i) noexcept {
+  if (!s_.free_from_core.push(i)) s_.counters.add(Ctr::kFramesDropped);  // cannot happen: sized to the pool
+}
+
+void CoreLoop::drain_nav(std::int64_t now) noexcept {
+  NavEntry e;
+  while (s_.nav.pop(e)) {
+    last_nav_mono_ = now;
+    newest_nav_utc_us_ = std::max(newest_nav_utc_us_, e.pose.utc_us);
+    s_.nav_fix.store(static_cast<std::uint32_t>(e.pose.fix), std::memory_order_relaxed);
+    (void)poses_.push(e.pose);
+  }
+}
+
+void CoreLoop::take_frames() noexcept {
+  std::uint32_t i = 0;
+  while (s_.ready.pop(i)) {
+    if (have_pending_) {  // the newest frame wins
+      release_frame(pending_);
+      s_.counters.add(Ctr::kFramesSkipped);
+      ++skipped_run_;
+    }
+    pending_ = i;
+    pending_taken_mono_ = mono_ns();
+    have_pending_ = true;
+  }
+}
+
+bool CoreLoop::nav_covers(const core::Frame& f) const noexcept {
+  if (s_.cfg.nav.source == config::NavSource::kNone || s_.nav_ended.load(std::memory_order_acquire)) return true;
+  return newest_nav_utc_us_ >= f.meta.last_point_utc_us;
+}
+
+void CoreLoop::process(std::int64_t now) noexcept {
+  FrameSlot& slot = *s_.frames[pending_];
+  const core::Frame& f = slot.frame;
+  have_pending_ = false;
+  std::uint32_t ri = 0;
+  if (!s_.results_free.pop(ri)) {  // the publisher is behind: drop rather than wait
+    release_frame(pending_);
+    s_.counters.add(Ctr::kFramesDropped);
+    ++skipped_run_;
+    return;
+  }
+  Result& r = *s_.results[ri];
+  const bool covered = nav_covers(f);
+  r.frame = pending_;
+  r.queue_ns = pending_taken_mono_ - slot.ready_mono_ns;
+  r.nav_wait_ns = now - pending_taken_mono_;
+  r.report = segmenter_->segment(f.view(), poses_, std::span<std::uint8_t>(r.labels.data(), f.size()));
+  r.core_done_mono_ns = mono_ns();
+  r.skipped_before = skipped_run_;
+  skipped_run_ = 0;
+  std::uint32_t flags = frame_flags(r.report, f.meta, map_ != nullptr);
+  if (!covered) {
+    flags |= PITSEG_FLAG_NAV_LATE;
+    s_.counters.add(Ctr::kNavLate);
+  }
+  if (map_ != nullptr && map_->errors().size() != map_errors_) {
+    s_.counters.add(Ctr::kMapErrors, map_->errors().size() - map_errors_);
+    map_errors_ = map_->errors().size();
+  }
+  if (map_errors_ > 0) flags |= PITSEG_FLAG_MAP_ERROR;
+  r.flags = flags;
+  const auto poly = segmenter_->roi_polygon();
+  r.roi_vertices = std::min(poly.size(), r.roi_xy.size() / 2);
+  for (std::size_t k = 0; k < r.roi_vertices; ++k) {
+    r.roi_xy[2 * k] = poly[k].x();
+    r.roi_xy[2 * k + 1] = poly[k].y();
+  }
+  if (r.report.fallback != core::FallbackReason::kNone) s_.counters.add(Ctr::kFramesFallback);
+  frame_flags_ = flags & kPersistent;
+  last_frame_mono_ = now;
+  any_frame_ = true;
+  if (map_ != nullptr) s_.tiles_loaded.store(static_cast<std::uint32_t>(map_->tiles_loaded()), std::memory_order_relaxed);
+  (void)s_.publish.push(ri);  // sized to the result pool: never full
+  s_.publisher_wake.set();
+}
+
+void CoreLoop::tick(std::int64_t now) noexcept {
+  s_.counters.add(Ctr::kCoreTicks);
+  s_.core_heartbeat_mono.store(now, std::memory_order_release);
+  const config::CoreLoopConfig& c = s_.cfg.core;
+  std::uint32_t flags = frame_flags_;
+  const std::int64_t since_frame = now - (any_frame_ ? last_frame_mono_ : start_mono_);
+  if (since_frame > std::int64_t{c.sensor_silent_ms} * kNsPerMs) flags |= PITSEG_FLAG_SENSOR_SILENT;
+  const bool nav_expected = s_.cfg.nav.source != config::NavSource::kNone && !s_.nav_ended.load();
+  const std::int64_t since_nav = now - (last_nav_mono_ != 0 ? last_nav_mono_ : start_mono_);
+  if (nav_expected && since_nav > std::int64_t{c.nav_silent_ms} * kNsPerMs) flags |= PITSEG_FLAG_NAV_SILENT;
+  if (map_ == nullptr) flags |= PITSEG_FLAG_NO_MAP;
+  if (!any_frame_ && s_.cfg.nav.source == config::NavSource::kNone) flags |= PITSEG_FLAG_NO_NAV;
+  s_.core_flags.store(flags, std::memory_order_relaxed);
+}
+
+void CoreLoop::run() {
+  const std::int64_t period = s_.period_ns;
+  const double speed = s_.cfg.mode == config::DaemonMode::kReplay ? s_.cfg.replay.speed : 1.0;
+  const auto tolerance = static_cast<std::int64_t>(static_cast<double>(s_.cfg.core.deadline_tolerance_ms) * kNsPerMs / speed);
+  const auto nav_wait = static_cast<std::int64_t>(static_cast<double>(s_.cfg.core.nav_wait_ms) * kNsPerMs / speed);
+  const bool wake_on_frame = s_.cfg.core.wake_on_frame;
+  start_mono_ = mono_ns();
+  next_tick_ = start_mono_ + period;
+  tick(start_mono_);
+  while (!s_.stop.load(std::memory_order_relaxed)) {
+    std::int64_t wake_at = next_tick_;
+    if (have_pending_) wake_at = std::min(wake_at, s_.frames[pending_]->ready_mono_ns + nav_wait);
+    if (wake_on_frame || have_pending_) {
+      (void)s_.core_wake.wait_until(wake_at);  // early on a frame or a nav sample
+    } else {
+      sleep_until_mono(wake_at);
+    }
+    std::int64_t now = mono_ns();
+    drain_nav(now);
+    const bool on_grid = now >= next_tick_;
+    if (wake_on_frame || on_grid) take_frames();
+    if (have_pending_) {
+      const FrameSlot& slot = *s_.frames[pending_];
+      if (nav_covers(slot.frame) || now >= slot.ready_mono_ns + nav_wait) {
+        process(now);
+        now = mono_ns();
+      }
+    }
+    if (now >= next_tick_) {
+      // Deadlines are absolute: a late tick counts as a miss and the grid moves on to the next
+      // deadline still ahead, so lateness never accumulates as drift.
+      if (now - next_tick_ > tolerance) s_.counters.add(Ctr::kDeadlineMisses);
+      next_tick_ += period;
+      if (now >= next_tick_) {
+        const std::int64_t missed = (now - next_tick_) / period + 1;
+        s_.counters.add(Ctr::kDeadlineMisses, static_cast<std::uint64_t>(missed));
+        next_tick_ += missed * period;
+      }
+      tick(now);
+    }
+    if (s_.lidar_ended.load(std::memory_order_acquire) && !have_pending_ && s_.ready.empty() &&
+        !s_.core_done.load(std::memory_order_relaxed)) {
+      s_.core_done.store(true, std::memory_order_release);
+      s_.publisher_wake.set();
+    }
+  }
+  if (have_pending_) release_frame(pending_);
+  s_.publisher_wake.set();
+}
+
+}  // namespace pitseg::daemon::detail

@@ -25,6 +25,7 @@ target_include_directories(pitseg_tools SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${Ope
 
 add_executable(pitseg
   pitseg/main.cpp
+  pitseg/cmd_echo.cpp
   pitseg/cmd_eval.cpp
   pitseg/cmd_lidar.cpp
   pitseg/cmd_map.cpp

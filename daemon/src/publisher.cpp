@@ -208,13 +208,26 @@ void Publisher::compose_status(std::int64_t now, bool final) noexcept {
   st.nav_rejected = value(c, Ctr::kNavRejected) + value(c, Ctr::kNavRingFull);
   st.frames_fallback = value(c, Ctr::kFramesFallback);
   st.output_errors = value(c, Ctr::kUdpSendErrors) + value(c, Ctr::kLabelWriteErrors);
-  st.frame_rate_hz = static_cast<float>(static_cast<double>(delta(Ctr::kFramesReceived)) / dt);
-  st.publish_rate_hz = static_cast<float>(static_cast<double>(delta(Ctr::kFramesPublished)) / dt);
-  st.nav_rate_hz = static_cast<float>(static_cast<double>(delta(Ctr::kNavSamples)) / dt);
-  st.latency_p50_ms = static_cast<float>(interval_latency_.percentile_ms(0.5));
-  st.latency_p99_ms = static_cast<float>(interval_latency_.percentile_ms(0.99));
-  st.latency_max_ms = static_cast<float>(interval_latency_.max_ms());
-  st.core_p99_ms = static_cast<float>(interval_core_.percentile_ms(0.99));
+  const double interval_s = static_cast<double>(s_.cfg.output.status_interval_ms) * 1e-3;
+  if (final && dt < 0.5 * interval_s) {
+    // A short last interval says little: keep the previous rates and percentiles.
+    const pitseg_status prev = s_.board.read();
+    st.frame_rate_hz = prev.frame_rate_hz;
+    st.publish_rate_hz = prev.publish_rate_hz;
+    st.nav_rate_hz = prev.nav_rate_hz;
+    st.latency_p50_ms = prev.latency_p50_ms;
+    st.latency_p99_ms = prev.latency_p99_ms;
+    st.latency_max_ms = prev.latency_max_ms;
+    st.core_p99_ms = prev.core_p99_ms;
+  } else {
+    st.frame_rate_hz = static_cast<float>(static_cast<double>(delta(Ctr::kFramesReceived)) / dt);
+    st.publish_rate_hz = static_cast<float>(static_cast<double>(delta(Ctr::kFramesPublished)) / dt);
+    st.nav_rate_hz = static_cast<float>(static_cast<double>(delta(Ctr::kNavSamples)) / dt);
+    st.latency_p50_ms = static_cast<float>(interval_latency_.percentile_ms(0.5));
+    st.latency_p99_ms = static_cast<float>(interval_latency_.percentile_ms(0.99));
+    st.latency_max_ms = static_cast<float>(interval_latency_.max_ms());
+    st.core_p99_ms = static_cast<float>(interval_core_.percentile_ms(0.99));
+  }
   st.nav_fix = static_cast<std::uint8_t>(s_.nav_fix.load(std::memory_order_relaxed));
   st.tiles_loaded = s_.tiles_loaded.load(std::memory_order_relaxed);
   if (shm_) shm_->write_status(st);

@@ -13,5 +13,6 @@ void add_run_command(CLI::App& app);
 void add_nav_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_view_command(CLI::App& app);
+void add_echo_command(CLI::App& app);
 
 }  // namespace pitseg::tools

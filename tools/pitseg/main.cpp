@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   pitseg::tools::add_nav_command(app);
   pitseg::tools::add_eval_command(app);
   pitseg::tools::add_view_command(app);
+  pitseg::tools::add_echo_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -122,6 +122,11 @@ struct pitseg_reader {
     have_last = false;
   }
 
+  [[nodiscard]] bool unread_frames() const noexcept {
+    const std::uint64_t written = load_acquire(&map.header().frames_written);
+    return written > 0 && (!have_last || written > last_index + 1);
+  }
+
   // OK (attached, writer alive), STALE, WRITER_RESTARTED or NOT_AVAILABLE.
   pitseg_read_status check() noexcept {
     if (map.base == nullptr) {
@@ -145,6 +150,9 @@ struct pitseg_reader {
       return PITSEG_READ_WRITER_RESTARTED;
     }
     const std::int64_t age = mono_ns() - load_acquire(&h.heartbeat_mono_ns);
+    // A writer that stopped cleanly leaves its last frames readable: hand out what this reader
+    // has not seen yet, then report STALE.
+    if (state == PITSEG_WRITER_STOPPED && unread_frames()) return PITSEG_READ_OK;
     if (state != PITSEG_WRITER_RUNNING || age > stale_ns) {
       if (lookup_due() && name_moved(name, map)) {
         Mapping m;

@@ -25,7 +25,9 @@ extern "C" {
 typedef enum pitseg_read_status {
   PITSEG_READ_OK = 0,               /* a new frame was copied */
   PITSEG_READ_NO_NEW_FRAME = 1,     /* the writer is alive; nothing newer than the last frame read */
-  PITSEG_READ_STALE = 2,            /* the heartbeat is older than stale_after_ns, or the writer stopped */
+  PITSEG_READ_STALE = 2,            /* the heartbeat is older than stale_after_ns, or the writer
+                                       stopped (after a clean stop, frames not read yet are still
+                                       handed out first) */
   PITSEG_READ_WRITER_RESTARTED = 3, /* a new writer (new epoch) replaced the one attached to: now
                                        attached to the new one; read again */
   PITSEG_READ_NOT_AVAILABLE = 4,    /* no segment of that name (yet), or not a pitseg segment */

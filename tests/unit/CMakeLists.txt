@@ -58,3 +58,24 @@ pitseg_test(pitseg_unit_core_fallback
   SOURCES core_fallback_test.cpp
   DEPS pitseg::pitseg_core
   LABELS unit)
+
+# Outputs: wire formats (golden bytes), shared memory, UDP labels.
+pitseg_test(pitseg_unit_publish
+  SOURCES
+    publish_wire_test.cpp
+    publish_shm_test.cpp
+    publish_udp_test.cpp
+  DEPS pitseg::pitseg_drivers Threads::Threads
+  LABELS unit)
+target_compile_definitions(pitseg_unit_publish PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The daemon's configuration and building blocks.
+if(TARGET pitseg_daemon)
+  pitseg_test(pitseg_unit_daemon
+    SOURCES
+      daemon_config_test.cpp
+      daemon_parts_test.cpp
+    DEPS pitseg::pitseg_daemon pitseg::pitseg_config
+    LABELS unit)
+  target_compile_definitions(pitseg_unit_daemon PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

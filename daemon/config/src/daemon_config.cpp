@@ -457,7 +457,7 @@ void walk(const std::string& name, const YAML::Node& map, const std::string& pre
     }
     const Field* f = find_field(path);
     if (f == nullptr) fail(where(name, kv.first), path, "unknown field");
-    if (kv.second.IsNull()) fail(where(name, kv.second), path, "no value (write \"\" for an empty string)");
+    if (kv.second.IsNull()) fail(where(name, kv.first), path, "no value (write \"\" for an empty string)");
     const std::string problem = f->set(out.config, kv.second);
     if (!problem.empty()) fail(where(name, kv.second), path, problem);
     out.origin[path] = where(name, kv.second);
@@ -505,35 +505,38 @@ bool valid_ipv4(const std::string& s) {
 std::vector<std::string> validate(const LoadedConfig& lc) {
   const DaemonConfig& c = lc.config;
   std::vector<std::string> errors;
-  auto at = [&](const std::string& field) {
-    const auto it = lc.origin.find(field);
+  // A problem is reported at the field's own line, else at the line of the field that made it a
+  // problem (e.g. `mode: replay` for a missing lidar.pcap), else "(default)".
+  auto at = [&](const std::string& field, const std::string& cause) {
+    auto it = lc.origin.find(field);
+    if (it == lc.origin.end() && !cause.empty()) it = lc.origin.find(cause);
     return it != lc.origin.end() ? it->second : std::string("(default)");
   };
-  auto err = [&](const std::string& field, const std::string& what) {
-    errors.push_back(at(field) + ": " + field + ": " + what);
+  auto err = [&](const std::string& field, const std::string& what, const std::string& cause = "") {
+    errors.push_back(at(field, cause) + ": " + field + ": " + what);
   };
   const NavSource ns = c.nav.source;
   switch (c.mode) {
     case DaemonMode::kReplay:
-      if (c.lidar.pcap.empty()) err("lidar.pcap", "replay mode needs the lidar capture (a pcap file)");
+      if (c.lidar.pcap.empty()) err("lidar.pcap", "replay mode needs the lidar capture (a pcap file)", "mode");
       if (ns != NavSource::kCapture && ns != NavSource::kNone) {
-        err("nav.source", std::string("replay mode reads nav from a capture (capture or none), not ") + to_string(ns));
+        err("nav.source", std::string("replay mode reads nav from a capture (capture or none), not ") + to_string(ns), "mode");
       }
       break;
     case DaemonMode::kLive:
       if (ns != NavSource::kSerial && ns != NavSource::kSocketCan && ns != NavSource::kNone) {
-        err("nav.source", std::string("live mode reads nav from serial or socketcan (or none), not ") + to_string(ns));
+        err("nav.source", std::string("live mode reads nav from serial or socketcan (or none), not ") + to_string(ns), "mode");
       }
       break;
     case DaemonMode::kBench:
       if (ns != NavSource::kSerial && ns != NavSource::kCannelloni && ns != NavSource::kNone) {
-        err("nav.source", std::string("bench mode reads nav from serial (a pty) or cannelloni (or none), not ") + to_string(ns));
+        err("nav.source", std::string("bench mode reads nav from serial (a pty) or cannelloni (or none), not ") + to_string(ns), "mode");
       }
       break;
   }
-  if (ns == NavSource::kCapture && c.nav.capture.empty()) err("nav.capture", "nav.source capture needs the capture file");
-  if (ns == NavSource::kSerial && c.nav.device.empty()) err("nav.device", "nav.source serial needs a device");
-  if (ns == NavSource::kSocketCan && c.nav.can_interface.empty()) err("nav.can_interface", "nav.source socketcan needs an interface");
+  if (ns == NavSource::kCapture && c.nav.capture.empty()) err("nav.capture", "nav.source capture needs the capture file", "nav.source");
+  if (ns == NavSource::kSerial && c.nav.device.empty()) err("nav.device", "nav.source serial needs a device", "nav.source");
+  if (ns == NavSource::kSocketCan && c.nav.can_interface.empty()) err("nav.can_interface", "nav.source socketcan needs an interface", "nav.source");
   if (c.mode != DaemonMode::kReplay) {
     if (!valid_ipv4(c.lidar.bind_address)) err("lidar.bind_address", "not an IPv4 address: '" + c.lidar.bind_address + "'");
     if (c.lidar.msop_port != 0 && c.lidar.msop_port == c.lidar.difop_port) {

@@ -32,3 +32,12 @@ if(TARGET pitseg)
   set_tests_properties(pitseg_nav.can_motorola PROPERTIES LABELS integration
     PASS_REGULAR_EXPRESSION "implausible epochs.*usable 0 .*implausible 1")
 endif()
+
+# pitsegd's pipeline in-process on loopback (replay, bench over UDP + pty / cannelloni); the
+# threaded test ThreadSanitizer runs.
+if(TARGET pitseg_daemon AND TARGET pitseg_tools)
+  pitseg_test(pitseg_integration_daemon
+    SOURCES daemon_pipeline_test.cpp
+    DEPS pitseg::pitseg_daemon pitseg::pitseg_tools
+    LABELS integration)
+endif()

@@ -39,7 +39,7 @@ core:                                   # the 10 Hz core loop
   period_ms: 100                        # deadline grid of the core loop (CLOCK_MONOTONIC, absolute)
   wake_on_frame: true                   # a complete frame wakes the loop at once (low latency); false: frames are taken on the grid only
   nav_wait_ms: 60                       # hold a frame at most this long for nav covering its last point (then extrapolate: NAV_LATE)
-  deadline_tolerance_ms: 20             # a grid tick served later than this is a deadline miss
+  deadline_tolerance_ms: 20             # woken for a tick later than this: a deadline miss (so is a frame not segmented within one period)
   sensor_silent_ms: 500                 # no lidar frame for this long: SENSOR_SILENT
   nav_silent_ms: 500                    # no nav sample for this long: NAV_SILENT
   frame_pool: 6                         # preallocated frames, ~3 MB each (empty pool: the frame is dropped and counted)

@@ -103,6 +103,10 @@ void CoreLoop::process(std::int64_t now) noexcept {
   r.nav_wait_ns = now - pending_taken_mono_;
   r.report = segmenter_->segment(f.view(), poses_, std::span<std::uint8_t>(r.labels.data(), f.size()));
   r.core_done_mono_ns = mono_ns();
+  // The frame's deadline: segmented and handed on within one period of becoming complete (before
+  // the next frame is due).
+  const bool late = r.core_done_mono_ns - slot.ready_mono_ns > s_.period_ns;
+  if (late) s_.counters.add(Ctr::kDeadlineMisses);
   r.skipped_before = skipped_run_;
   skipped_run_ = 0;
   std::uint32_t flags = frame_flags(r.report, f.meta, map_ != nullptr);
@@ -115,6 +119,7 @@ void CoreLoop::process(std::int64_t now) noexcept {
     map_errors_ = map_->errors().size();
   }
   if (map_errors_ > 0) flags |= PITSEG_FLAG_MAP_ERROR;
+  if (late) flags |= PITSEG_FLAG_DEADLINE_MISS;
   r.flags = flags;
   const auto poly = segmenter_->roi_polygon();
   r.roi_vertices = std::min(poly.size(), r.roi_xy.size() / 2);
@@ -164,24 +169,28 @@ void CoreLoop::run() {
       sleep_until_mono(wake_at);
     }
     std::int64_t now = mono_ns();
+    // Scheduling latency: woken for a tick later than the tolerance.
+    const bool tick_due = now >= next_tick_;
+    if (tick_due && now - next_tick_ > tolerance) s_.counters.add(Ctr::kDeadlineMisses);
     drain_nav(now);
-    const bool on_grid = now >= next_tick_;
-    if (wake_on_frame || on_grid) take_frames();
+    if (wake_on_frame || tick_due) take_frames();
+    bool processed = false;
     if (have_pending_) {
       const FrameSlot& slot = *s_.frames[pending_];
       if (nav_covers(slot.frame) || now >= slot.ready_mono_ns + nav_wait) {
         process(now);
+        processed = true;
         now = mono_ns();
       }
     }
     if (now >= next_tick_) {
-      // Deadlines are absolute: a late tick counts as a miss and the grid moves on to the next
-      // deadline still ahead, so lateness never accumulates as drift.
-      if (now - next_tick_ > tolerance) s_.counters.add(Ctr::kDeadlineMisses);
+      // Deadlines are absolute: the grid moves on to the next deadline still ahead, so lateness
+      // never accumulates as drift. Whole periods in which the loop never ran count as misses
+      // unless it was busy with a frame (whose own deadline is counted in process()).
       next_tick_ += period;
       if (now >= next_tick_) {
         const std::int64_t missed = (now - next_tick_) / period + 1;
-        s_.counters.add(Ctr::kDeadlineMisses, static_cast<std::uint64_t>(missed));
+        if (!processed) s_.counters.add(Ctr::kDeadlineMisses, static_cast<std::uint64_t>(missed));
         next_tick_ += missed * period;
       }
       tick(now);

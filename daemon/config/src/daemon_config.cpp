@@ -335,7 +335,8 @@ const std::vector<Field>& fields() {
                            [](DaemonConfig& c) -> bool& { return c.core.wake_on_frame; }));
     v.push_back(int_field<int>("core.nav_wait_ms", "hold a frame at most this long for nav covering its last point (then extrapolate: NAV_LATE)",
                                [](DaemonConfig& c) -> int& { return c.core.nav_wait_ms; }, 0, 1000));
-    v.push_back(int_field<int>("core.deadline_tolerance_ms", "a grid tick served later than this is a deadline miss",
+    v.push_back(int_field<int>("core.deadline_tolerance_ms",
+                               "woken for a tick later than this: a deadline miss (so is a frame not segmented within one period)",
                                [](DaemonConfig& c) -> int& { return c.core.deadline_tolerance_ms; }, 1, 10'000));
     v.push_back(int_field<int>("core.sensor_silent_ms", "no lidar frame for this long: SENSOR_SILENT",
                                [](DaemonConfig& c) -> int& { return c.core.sensor_silent_ms; }, 50, 60'000));

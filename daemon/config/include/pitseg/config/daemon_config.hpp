@@ -84,7 +84,7 @@ struct CoreLoopConfig {
   int period_ms = 100;              ///< deadline grid of the 10 Hz loop
   bool wake_on_frame = true;        ///< a complete frame wakes the loop at once (else: grid only)
   int nav_wait_ms = 60;             ///< hold a frame at most this long for nav covering its end
-  int deadline_tolerance_ms = 20;   ///< a tick served later than this counts as a miss
+  int deadline_tolerance_ms = 20;   ///< woken for a tick later than this: a miss (also: a frame not done within a period)
   int sensor_silent_ms = 500;       ///< no frame for this long: SENSOR_SILENT
   int nav_silent_ms = 500;          ///< no nav sample for this long: NAV_SILENT
   std::uint32_t frame_pool = 6;     ///< preallocated frames (each ~3 MB)

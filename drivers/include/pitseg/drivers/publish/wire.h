@@ -39,7 +39,8 @@ extern "C" {
 #define PITSEG_FLAG_FRAME_INCOMPLETE    (1u << 7)  /* packets missing in the frame */
 #define PITSEG_FLAG_NAV_LATE            (1u << 8)  /* nav did not cover the frame in time: extrapolated */
 #define PITSEG_FLAG_MAP_ERROR           (1u << 9)  /* a map tile failed to load (rest of the map serves) */
-#define PITSEG_FLAG_DEADLINE_MISS       (1u << 10) /* a core deadline was missed (status: last interval) */
+#define PITSEG_FLAG_DEADLINE_MISS       (1u << 10) /* frame: segmented later than one period after it was
+                                                      complete; status: a deadline missed in the last interval */
 #define PITSEG_FLAG_FRAMES_LOST         (1u << 11) /* frames skipped or dropped (status: last interval) */
 #define PITSEG_FLAG_NAV_SILENT          (1u << 12) /* no navigation sample for core.nav_silent_ms */
 #define PITSEG_FLAG_INPUT_ENDED         (1u << 13) /* replay: the recording has ended */
@@ -61,7 +62,7 @@ typedef struct pitseg_status {
   uint64_t frames_published;     /*  32 frames segmented and handed to the outputs */
   uint64_t frames_skipped;       /*  40 older complete frames the core passed over (newest wins) */
   uint64_t frames_dropped;       /*  48 frames lost for want of a free buffer (pool empty) */
-  uint64_t deadline_misses;      /*  56 core ticks served later than core.deadline_tolerance_ms */
+  uint64_t deadline_misses;      /*  56 frames later than a period, ticks woken late, periods stalled */
   uint64_t packets_received;     /*  64 MSOP packets accepted */
   uint64_t packets_missing;      /*  72 packets missing from delivered frames */
   uint64_t packets_rejected;     /*  80 datagrams rejected (length, magic, port, psn) */

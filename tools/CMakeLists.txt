@@ -1,5 +1,7 @@
 find_package(CLI11 REQUIRED)
 
+add_subdirectory(sim)
+
 # Helpers shared by the subcommands (export writers, reports, pictures).
 pitseg_library(pitseg_tools
   SOURCES
@@ -16,7 +18,8 @@ pitseg_library(pitseg_tools
     common/trajectory_png.cpp
     map/map_builder.cpp
     map/map_io.cpp
-  PUBLIC_DEPS pitseg::pitseg_core pitseg::pitseg_drivers pitseg::pitseg_config
+    map/map_score.cpp
+  PUBLIC_DEPS pitseg::pitseg_core pitseg::pitseg_drivers pitseg::pitseg_config pitseg::pitseg_sim
   PRIVATE_DEPS ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(pitseg_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Offline tools mix float storage with double geometry everywhere; promotion is intended there.
@@ -27,10 +30,12 @@ add_executable(pitseg
   pitseg/main.cpp
   pitseg/cmd_echo.cpp
   pitseg/cmd_eval.cpp
+  pitseg/cmd_fallback.cpp
   pitseg/cmd_lidar.cpp
   pitseg/cmd_map.cpp
   pitseg/cmd_nav.cpp
   pitseg/cmd_run.cpp
+  pitseg/cmd_sim.cpp
   pitseg/cmd_view.cpp)
-target_link_libraries(pitseg PRIVATE pitseg::pitseg_tools CLI11::CLI11)
+target_link_libraries(pitseg PRIVATE pitseg::pitseg_tools pitseg::pitseg_sim CLI11::CLI11)
 pitseg_target_warnings(pitseg)

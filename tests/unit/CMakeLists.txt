@@ -79,3 +79,13 @@ if(TARGET pitseg_daemon)
     LABELS unit)
   target_compile_definitions(pitseg_unit_daemon PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+pitseg_test(pitseg_unit_sim
+  SOURCES
+    sim_scenario_test.cpp
+    sim_geometry_test.cpp
+    sim_world_test.cpp
+    sim_motion_test.cpp
+  DEPS pitseg::pitseg_sim
+  LABELS unit)
+target_compile_definitions(pitseg_unit_sim PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

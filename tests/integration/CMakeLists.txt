@@ -35,10 +35,10 @@ endif()
 
 # pitsegd's pipeline in-process on loopback (replay, bench over UDP + pty / cannelloni); the
 # threaded test ThreadSanitizer runs.
-if(TARGET pitseg_daemon AND TARGET pitseg_tools)
+if(TARGET pitseg_daemon)
   pitseg_test(pitseg_integration_daemon
     SOURCES daemon_pipeline_test.cpp
-    DEPS pitseg::pitseg_daemon pitseg::pitseg_tools
+    DEPS pitseg::pitseg_daemon
     LABELS integration)
 endif()
 

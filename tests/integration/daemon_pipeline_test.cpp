@@ -8,22 +8,18 @@
 
 #include <atomic>
 #include <chrono>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <thread>
 
-#include "common/label_io.hpp"
-#include "common/lidar_replay.hpp"
-#include "common/nav_loader.hpp"
-#include "common/recording.hpp"
-#include "pitseg/config/rig_yaml.hpp"
-#include "pitseg/core/segmenter.hpp"
 #include "pitseg/daemon/clock.hpp"
 #include "pitseg/daemon/pipeline.hpp"
 #include "pitseg/drivers/publish/shm_reader.hpp"
 #include "pitseg/drivers/publish/udp_labels.hpp"
 #include "support/bench_feeder.hpp"
 #include "support/daemon_recording.hpp"
+#include "support/offline_reference.hpp"
 #include "support/temp_dir.hpp"
 
 namespace pitseg::daemon {
@@ -34,20 +30,8 @@ namespace pub = drivers::publish;
 using namespace std::chrono_literals;
 using Labels = std::map<std::uint64_t, std::vector<std::uint8_t>>;
 
-// What `pitseg run` computes without a map: every frame through the core with all poses known.
 Labels offline_labels(const fs::path& rec, const std::string& nav_file) {
-  const core::Rig rig = config::load_rig((rec / "rig.yaml").string());
-  const core::PoseBuffer poses = tools::make_pose_buffer(tools::load_nav_poses((rec / nav_file).string(), rig).poses);
-  core::Segmenter seg(config::to_segmenter_config({}), rig, nullptr);
-  Labels out;
-  std::vector<std::uint8_t> buf(core::kMaxPointsPerFrame);
-  (void)tools::replay_lidar((rec / "lidar.pcap").string(), {}, [&](const core::Frame& f) {
-    const std::span<std::uint8_t> l(buf.data(), f.size());
-    (void)seg.segment(f.view(), poses, l);
-    out[f.meta.sequence].assign(l.begin(), l.end());
-    return true;
-  });
-  return out;
+  return test::offline_labels(rec, nav_file);  // what `pitseg run` computes (no map here)
 }
 
 // Collects what a consumer sees on shared memory and UDP while the pipeline runs.
@@ -183,11 +167,16 @@ TEST(DaemonPipeline, ReplayInRealTimeMatchesOfflineOnEveryOutput) {
   expect_same_labels(consumers->udp, ref, "UDP");
   expect_same_labels(consumers->shm, ref, "shared memory");
   EXPECT_GT(consumers->shm.size(), 0U);
-  // The label folder sink: same labels, frames.csv readable by the tools.
-  const tools::LabelFolder folder(dir / "labels");
-  EXPECT_EQ(folder.frames().size(), published);
-  Labels files;
-  for (const auto& r : folder.frames()) folder.read_labels(r.frame, files[r.frame]);
+  // The label folder sink: same labels, one frames.csv row per frame (the tools read it: e2e).
+  const Labels files = test::read_label_folder(dir / "labels");
+  EXPECT_EQ(files.size(), published);
+  std::ifstream csv(dir / "labels" / "frames.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "frame,stamp_utc_us,points,valid_points,fallback,registration");
+  std::size_t rows = 0;
+  while (std::getline(csv, row)) ++rows;
+  EXPECT_EQ(rows, published);
   expect_same_labels(files, ref, "label folder");
   // Metadata as published: no map, so every frame fell back and says so.
   for (const auto& m : consumers->metas) {

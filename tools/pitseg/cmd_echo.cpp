@@ -2,6 +2,7 @@
 // the frame rate, the latency from the frame's last packet to its labels here, label statistics
 // and the daemon's status; optionally record what arrives as a label folder.
 #include <CLI/CLI.hpp>
+#include <signal.h>
 #include <time.h>
 
 #include <algorithm>
@@ -31,6 +32,9 @@ struct EchoOptions {
   int stale_ms = 500;
   bool quiet = false;
 };
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int /*sig*/) { g_stop = 1; }
 
 std::int64_t real_ns() {
   timespec ts{};
@@ -162,9 +166,13 @@ int echo(const EchoOptions& o) {
     record(seq, stamp, valid, flags, fallback_reason, reg, labels);
   };
 
+  // SIGINT / SIGTERM end the subscription with the summary.
+  g_stop = 0;
+  signal(SIGINT, on_signal);
+  signal(SIGTERM, on_signal);
   for (;;) {
     const double t = elapsed();
-    if (o.duration_s > 0 && t >= o.duration_s) break;
+    if (g_stop != 0 || (o.duration_s > 0 && t >= o.duration_s)) break;
     if (use_udp) {
       udp->poll(50,
                 [&](const pub::ReceivedFrame& f) {
@@ -273,7 +281,7 @@ void add_echo_command(CLI::App& app) {
   cmd->add_option("--shm", o->shm, "shared-memory name")->capture_default_str();
   cmd->add_option("--udp", o->udp_port, "listen for label datagrams on this port instead of shared memory");
   cmd->add_option("--group", o->group, "with --udp: join this multicast group");
-  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (default: until interrupted)");
+  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (default: until SIGINT/SIGTERM; the summary is printed either way)");
   cmd->add_option("--record", o->record, "write what arrives as a label folder (NNNNNN.label, frames.csv)");
   cmd->add_option("--stale-ms", o->stale_ms, "heartbeat age that counts as STALE")->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "only the summary at the end");

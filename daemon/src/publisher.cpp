@@ -11,7 +11,10 @@ namespace pitseg::daemon::detail {
 
 namespace pub = drivers::publish;
 
-Publisher::Publisher(Shared& s) : s_(s), epoch_(pub::make_writer_epoch()) {
+Publisher::Publisher(Shared& s)
+    : s_(s),
+      epoch_(pub::make_writer_epoch()),
+      reference_offset_us_(config::to_segmenter_config(s.cfg.core.segmenter).reference_offset_us) {
   const config::OutputConfig& o = s_.cfg.output;
   if (o.shm.enabled) {
     pub::ShmWriterConfig c;
@@ -59,7 +62,7 @@ void Publisher::publish(std::uint32_t ri) noexcept {
   m.frame_sequence = f.meta.sequence;
   m.stamp_utc_us = f.meta.stamp_utc_us;
   m.last_point_utc_us = f.meta.last_point_utc_us;
-  m.reference_utc_us = f.meta.stamp_utc_us + core::SegmenterConfig{}.reference_offset_us;
+  m.reference_utc_us = f.meta.stamp_utc_us + reference_offset_us_;
   m.host_first_real_ns = f.meta.host_first_ns;
   m.host_last_real_ns = f.meta.host_last_ns;
   m.flags = r.flags;

@@ -33,6 +33,7 @@ class Publisher {
 
   Shared& s_;
   std::uint64_t epoch_ = 0;
+  std::int64_t reference_offset_us_ = 0;  // the segmenter's (copied: its config allocates)
   std::unique_ptr<drivers::publish::ShmWriter> shm_;
   std::unique_ptr<drivers::publish::UdpLabelPublisher> udp_;
   std::unique_ptr<LabelFolderSink> folder_;

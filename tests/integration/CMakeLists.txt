@@ -37,7 +37,7 @@ endif()
 # threaded test ThreadSanitizer runs.
 if(TARGET pitseg_daemon)
   pitseg_test(pitseg_integration_daemon
-    SOURCES daemon_pipeline_test.cpp
+    SOURCES daemon_pipeline_test.cpp ${PITSEG_TESTS_DIR}/unit/alloc_counter.cpp
     DEPS pitseg::pitseg_daemon
     LABELS integration)
 endif()

@@ -21,6 +21,7 @@
 #include "support/daemon_recording.hpp"
 #include "support/offline_reference.hpp"
 #include "support/temp_dir.hpp"
+#include "unit/alloc_counter.hpp"
 
 namespace pitseg::daemon {
 namespace {
@@ -311,6 +312,42 @@ TEST(DaemonPipeline, DegradedStatesShowInEveryOutput) {
     for (const auto& m : consumers->metas) EXPECT_NE(m.flags & PITSEG_FLAG_NO_NAV, 0U);
     EXPECT_NE(consumers->status_flags_seen & PITSEG_FLAG_NO_NAV, 0U);
   }
+}
+
+// Steady state: between the 5th and the 15th published frame no thread of the pipeline allocates
+// (lidar decode and assembly, nav parsing, the core, shared memory, UDP, status).
+TEST(DaemonPipeline, SteadyStateAllocatesNothingPerFrame) {
+  test::TempDir dir("pipeline_alloc");
+  test::RecordingSpec spec;
+  spec.frames = 20;
+  spec.nav_lead_s = 0.2;
+  (void)test::write_recording(dir / "rec", spec);
+  config::DaemonConfig c = base_config(dir / "rec", shm_name("alloc"), test::free_udp_port());
+  c.mode = config::DaemonMode::kReplay;
+  c.replay.speed = 2.0;
+  c.lidar.pcap = (dir / "rec" / "lidar.pcap").string();
+  c.nav.source = config::NavSource::kCapture;
+  c.nav.capture = (dir / "rec" / "nav.gpchc").string();
+  Pipeline p(c);
+  p.start();
+  auto published = [&] { return value(p.counters(), Ctr::kFramesPublished); };
+  const auto until = std::chrono::steady_clock::now() + 60s;
+  while (published() < 5 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+  std::uint64_t allocations = 0, from = 0, to = 0;
+  {
+    test::AllocationScope scope;
+    from = published();
+    while (published() < 15 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+    to = published();
+    allocations = scope.count();
+  }
+  p.request_stop();
+  p.join();
+  std::printf("[ alloc ] %llu allocations while frames %llu..%llu were published\n",
+              static_cast<unsigned long long>(allocations), static_cast<unsigned long long>(from),
+              static_cast<unsigned long long>(to));
+  EXPECT_GE(to, from + 9);
+  EXPECT_EQ(allocations, 0U);
 }
 
 TEST(DaemonPipeline, StopIsPromptEvenWhilePacing) {

@@ -16,6 +16,12 @@ macro(pitseg_apply_sanitizers)
   if(PITSEG_SANITIZE)
     add_compile_options(-fsanitize=${PITSEG_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
     add_link_options(-fsanitize=${PITSEG_SANITIZE})
+    # GCC's -Wtsan says ThreadSanitizer cannot model std::atomic_thread_fence, which Boost.Asio's
+    # fenced blocks use: a statement about TSan's coverage, not about our code, and as an error it
+    # stops every TSan build that includes Asio. Our own code uses no fences (drivers/src/publish).
+    if(PITSEG_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      add_compile_options(-Wno-tsan)
+    endif()
   endif()
 endmacro()
 

@@ -33,6 +33,15 @@ if(TARGET pitseg)
     PASS_REGULAR_EXPRESSION "implausible epochs.*usable 0 .*implausible 1")
 endif()
 
+# pitsegd's pipeline in-process on loopback (replay, bench over UDP + pty / cannelloni); the
+# threaded test ThreadSanitizer runs.
+if(TARGET pitseg_daemon)
+  pitseg_test(pitseg_integration_daemon
+    SOURCES daemon_pipeline_test.cpp ${PITSEG_TESTS_DIR}/unit/alloc_counter.cpp
+    DEPS pitseg::pitseg_daemon
+    LABELS integration)
+endif()
+
 # pitseg sim end to end: recordings decoded by our own drivers, truth checks, determinism.
 pitseg_test(pitseg_integration_sim
   SOURCES sim_recording_test.cpp

@@ -153,7 +153,8 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
   const double c = std::cos(yaw), s = std::sin(yaw);
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t i = samples_[k];
-    const double dx = double{pts.x[i]} - pivot.x(), dy = double{pts.y[i]} - pivot.y();
+    const double dx = static_cast<double>(pts.x[i]) - pivot.x(),
+                 dy = static_cast<double>(pts.y[i]) - pivot.y();
     lx_[k] = static_cast<float>(c * dx + s * dy);
     ly_[k] = static_cast<float>(-s * dx + c * dy);
   }
@@ -170,16 +171,18 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
     if (h != nullptr) h->setZero();
     if (g != nullptr) g->setZero();
     std::size_t u = 0;
-    const double cc = 4.685 * double{sc};
+    const double cc = 4.685 * static_cast<double>(sc);
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t i = samples_[k];
-      const Eigen::Vector3d q = rot * Eigen::Vector3d(pts.x[i], pts.y[i], pts.z[i]) + t;
+      const Eigen::Vector3d q =
+          rot * Eigen::Vector3f(pts.x[i], pts.y[i], pts.z[i]).cast<double>() + t;
       const CellRef cell = map.cell(static_cast<float>(q.x()), static_cast<float>(q.y()));
       if (!cell.has_ground()) {
         residuals_[k] = std::numeric_limits<float>::quiet_NaN();
         continue;
       }
-      const double res = q.z() - double{cell.ground_at(static_cast<float>(q.x()), static_cast<float>(q.y()))};
+      const double res = q.z() - static_cast<double>(cell.ground_at(static_cast<float>(q.x()),
+                                                                    static_cast<float>(q.y())));
       residuals_[k] = static_cast<float>(res);
       const double a = std::abs(res);
       // Tukey's biweight: points beyond c (obstacles) have no pull at all.
@@ -193,7 +196,7 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
         cost += cc * cc / 6.0;
       }
       if (h != nullptr && w > 0.0) {
-        const Eigen::Vector3d j(1.0, ly_[k], -lx_[k]);
+        const Eigen::Vector3d j(1.0, static_cast<double>(ly_[k]), -static_cast<double>(lx_[k]));
         *h += w * j * j.transpose();
         *g += w * j * res;
       }
@@ -226,7 +229,7 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
     return false;
   }
   // Start from the median height offset: the robust weights are centred on zero residual.
-  x[0] = -double{median};
+  x[0] = -static_cast<double>(median);
   (void)evaluate(x, scale, nullptr, nullptr, nullptr);
   (void)update_scale();
   Eigen::Matrix3d h;
@@ -253,7 +256,7 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
       lambda = std::max(lambda * 0.3, 1e-7);
       // Re-estimate the scale twice as the fit improves (the tilt no longer inflates it).
       if ((it == 0 || it == 2) && update_scale()) cost = evaluate(x, scale, &h, &g, &used);
-      if (step.norm() < double{config_.convergence}) break;
+      if (step.norm() < static_cast<double>(config_.convergence)) break;
     } else {
       lambda *= 10.0;
       if (lambda > 1e6) break;
@@ -266,7 +269,7 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
   const float gate = 3.0F * scale;
   for (std::size_t k = 0; k < n; ++k) {
     if (!std::isnan(residuals_[k]) && std::abs(residuals_[k]) < gate) {
-      ss += double{residuals_[k]} * double{residuals_[k]};
+      ss += static_cast<double>(residuals_[k]) * static_cast<double>(residuals_[k]);
       ++inl;
     }
   }
@@ -299,14 +302,14 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   clear_cells();
   boundary_keys_.clear();
   auto gidx = [inv](double v) {
-    const double f = v * double{inv};
+    const double f = v * static_cast<double>(inv);
     const auto i = static_cast<std::int64_t>(f);
     return static_cast<double>(i) > f ? i - 1 : i;  // floor without a libm call
   };
   // Boundary cells and their 5x5 neighbourhoods (the live height variance is taken there).
   for (const BoundaryPoint& b : boundary) {
     if (boundary_keys_.size() >= config_.max_boundary_cells) break;
-    const std::int64_t gx = gidx(b.x), gy = gidx(b.y);
+    const std::int64_t gx = gidx(static_cast<double>(b.x)), gy = gidx(static_cast<double>(b.y));
     CellStats* c = find_or_add(pack(gx, gy));
     if (c == nullptr || c->boundary) continue;
     c->boundary = true;
@@ -348,7 +351,8 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   }
   auto near_boundary = [&](float x, float y) {
     if (!coarse_ok) return true;
-    const std::int64_t cx = gidx(x) / kCoarse - cgx0, cy = gidx(y) / kCoarse - cgy0;
+    const std::int64_t cx = gidx(static_cast<double>(x)) / kCoarse - cgx0;
+    const std::int64_t cy = gidx(static_cast<double>(y)) / kCoarse - cgy0;
     return cx >= 0 && cy >= 0 && cx < cw && cy < ch && coarse_[static_cast<std::size_t>(cy * cw + cx)] != 0;
   };
   const Eigen::Isometry3d t1 = r.correction;
@@ -361,16 +365,23 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     const Eigen::Matrix3d rot = t.linear();
     const double o0 = t.translation().x(), o1 = t.translation().y(), o2 = t.translation().z();
     auto add = [&](std::uint32_t i) {
-      const double px = pts.x[i], py = pts.y[i], pz = pts.z[i];
+      const auto px = static_cast<double>(pts.x[i]), py = static_cast<double>(pts.y[i]),
+                 pz = static_cast<double>(pts.z[i]);
       const Eigen::Vector3d q(rot(0, 0) * px + rot(0, 1) * py + rot(0, 2) * pz + o0,
                               rot(1, 0) * px + rot(1, 1) * py + rot(1, 2) * pz + o1,
                               rot(2, 0) * px + rot(2, 1) * py + rot(2, 2) * pz + o2);
       CellStats* c = find(pack(gidx(q.x()), gidx(q.y())));
       if (c == nullptr) return false;
       ++c->n;
-      c->sx += q.x(); c->sy += q.y(); c->sz += q.z();
-      c->sxx += q.x() * q.x(); c->sxy += q.x() * q.y(); c->sxz += q.x() * q.z();
-      c->syy += q.y() * q.y(); c->syz += q.y() * q.z(); c->szz += q.z() * q.z();
+      c->sx += q.x();
+      c->sy += q.y();
+      c->sz += q.z();
+      c->sxx += q.x() * q.x();
+      c->sxy += q.x() * q.y();
+      c->sxz += q.x() * q.z();
+      c->syy += q.y() * q.y();
+      c->syz += q.y() * q.z();
+      c->szz += q.z() * q.z();
       return true;
     };
     if (collect) {
@@ -432,8 +443,9 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     }
   }
 
-  const double sxy2 = 1.0 / (double{config_.prior_sigma_xy} * double{config_.prior_sigma_xy});
-  const double syaw = double{config_.prior_sigma_yaw_deg} * kDeg;
+  const double sxy2 = 1.0 / (static_cast<double>(config_.prior_sigma_xy) *
+                             static_cast<double>(config_.prior_sigma_xy));
+  const double syaw = static_cast<double>(config_.prior_sigma_yaw_deg) * kDeg;
   const double syaw2 = 1.0 / (syaw * syaw);
   Eigen::Vector3d xi = Eigen::Vector3d::Zero();  // tx, ty, yaw applied after stage 1
   auto build_pairs = [&]() {
@@ -448,8 +460,10 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       Pair p;
       const float* mu = &m.tile->mean[3 * m.index];
       const float* cv = &m.tile->cov[6 * m.index];
-      p.mu_s = {mu[0], mu[1], mu[2]};
-      p.c_s << cv[0], cv[1], cv[2], cv[1], cv[3], cv[4], cv[2], cv[4], cv[5];
+      p.mu_s = Eigen::Vector3f(mu[0], mu[1], mu[2]).cast<double>();
+      Eigen::Matrix3f cs;
+      cs << cv[0], cv[1], cv[2], cv[1], cv[3], cv[4], cv[2], cv[4], cv[5];
+      p.c_s = cs.cast<double>();
       const double n = c.n;
       p.mu_g = Eigen::Vector3d(c.sx, c.sy, c.sz) / n;
       Eigen::Matrix3d ss;

@@ -28,8 +28,8 @@ RoiExtractor::RoiExtractor(const RoiConfig& config) : config_(config) {
 }
 
 void RoiExtractor::to_local(float mx, float my, float& lx, float& ly) const noexcept {
-  const double dx = double{mx} - vx_;
-  const double dy = double{my} - vy_;
+  const double dx = static_cast<double>(mx) - vx_;
+  const double dy = static_cast<double>(my) - vy_;
   lx = static_cast<float>(c_ * dx + s_ * dy);
   ly = static_cast<float>(-s_ * dx + c_ * dy);
 }

@@ -256,11 +256,12 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // 6. Background subtraction against the (registered) map ground.
   const BackgroundConfig& bg = config_.background;
   const bool registered = rep.registration.stage1_ok;
-  const float tilt_sigma =
-      static_cast<float>((registered ? double{bg.tilt_sigma_deg} : double{q.sigma_att_deg}) * kDeg);
+  const float tilt_sigma = static_cast<float>(
+      (registered ? static_cast<double>(bg.tilt_sigma_deg) : static_cast<double>(q.sigma_att_deg)) *
+      kDeg);
   const float z_sigma = registered ? std::max(bg.z_sigma, 0.5F * rep.registration.rms) : q.sigma_z;
   const float base_var = bg.sigma_floor * bg.sigma_floor + z_sigma * z_sigma;
-  const float angle_sigma = static_cast<float>(double{bg.angle_sigma_deg} * kDeg);
+  const float angle_sigma = static_cast<float>(static_cast<double>(bg.angle_sigma_deg) * kDeg);
   const float horiz_var_per_m2 = tilt_sigma * tilt_sigma + angle_sigma * angle_sigma;
   const float range_var = bg.range_sigma * bg.range_sigma;
   const bool update = !bg.frozen && bg.update_rate > 0.0F && registered;

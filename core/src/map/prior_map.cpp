@@ -136,12 +136,12 @@ std::size_t PriorMap::boundary_near(float x, float y, float radius,
   std::size_t n = 0;
   const float r2 = radius * radius;
   const double s = meta_.tile_size();
-  const double px = x, py = y;
+  const auto px = static_cast<double>(x), py = static_cast<double>(y);
   for (const Slot& sl : window_) {
     if (!sl.used) continue;
     const double dx = std::max({sl.key.tx * s - px, 0.0, px - (sl.key.tx + 1) * s});
     const double dy = std::max({sl.key.ty * s - py, 0.0, py - (sl.key.ty + 1) * s});
-    if (dx * dx + dy * dy > double{r2}) continue;
+    if (dx * dx + dy * dy > static_cast<double>(r2)) continue;
     for (const BoundaryPoint& b : sl.tile->boundary) {
       const float ex = b.x - x;
       const float ey = b.y - y;

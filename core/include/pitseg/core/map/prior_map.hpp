@@ -24,7 +24,9 @@ struct MapMetadata {
   float cell_size = 0.5F;         ///< metres
   std::uint32_t tile_cells = 128; ///< cells per tile side
   std::vector<TileKey> tiles;     ///< tiles present in the folder
-  [[nodiscard]] double tile_size() const noexcept { return double{cell_size} * tile_cells; }
+  [[nodiscard]] double tile_size() const noexcept {
+    return static_cast<double>(cell_size) * tile_cells;
+  }
   [[nodiscard]] TileKey tile_of(double x, double y) const noexcept {
     const double s = tile_size();
     return {static_cast<std::int32_t>(std::floor(x / s)), static_cast<std::int32_t>(std::floor(y / s))};

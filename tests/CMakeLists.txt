@@ -7,7 +7,10 @@ set(PITSEG_TESTS_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 # Tests keep -Wall -Wextra -Werror but not the numeric-conversion pedantry of the product code.
 function(pitseg_relax_test_warnings target)
   target_compile_options(${target} PRIVATE -Wno-double-promotion -Wno-conversion
-                         -Wno-sign-conversion -Wno-useless-cast -Wno-old-style-cast)
+                         -Wno-sign-conversion -Wno-old-style-cast)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-useless-cast)
+  endif()
 endfunction()
 
 # A test executable per folder; every test is registered with CTest.
@@ -28,4 +31,7 @@ if(PITSEG_BUILD_TESTS)
 endif()
 if(PITSEG_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(PITSEG_BUILD_TESTS OR PITSEG_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

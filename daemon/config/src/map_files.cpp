@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -37,9 +38,15 @@ MapFolderInfo load_map_info(const std::string& folder) {
   const std::string file = (fs::path(folder) / "map.yaml").string();
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file + ": cannot open (is '" + folder + "' a pitseg map?)");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_map_info(text.str(), file);
+}
+
+MapFolderInfo parse_map_info(const std::string& yaml_text, const std::string& file) {
   YAML::Node root;
   try {
-    root = YAML::Load(in);
+    root = YAML::Load(yaml_text);
   } catch (const YAML::ParserException& e) {
     throw std::runtime_error(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
@@ -60,23 +67,44 @@ MapFolderInfo load_map_info(const std::string& folder) {
   m.origin.latitude_deg = get<double>(file, o, "latitude_deg");
   m.origin.longitude_deg = get<double>(file, o, "longitude_deg");
   m.origin.height_m = get<double>(file, o, "height_m");
+  if (!(std::abs(m.origin.latitude_deg) <= 90.0)) {
+    fail(file, o["latitude_deg"], "origin.latitude_deg", "outside -90..90");
+  }
+  if (!(std::abs(m.origin.longitude_deg) <= 180.0)) {
+    fail(file, o["longitude_deg"], "origin.longitude_deg", "outside -180..180");
+  }
+  if (!std::isfinite(m.origin.height_m)) fail(file, o["height_m"], "origin.height_m", "not finite");
   m.cell_size = get<float>(file, root, "cell_size_m");
   if (!(m.cell_size > 0.01F && m.cell_size < 10.0F)) {
     fail(file, root["cell_size_m"], "cell_size_m", "outside 0.01..10");
   }
   m.tile_cells = get<std::uint32_t>(file, root, "tile_cells");
-  if (m.tile_cells < 4 || m.tile_cells > 4096) fail(file, root["tile_cells"], "tile_cells", "outside 4..4096");
+  if (m.tile_cells < 4 || m.tile_cells > 4096 || (m.tile_cells & (m.tile_cells - 1)) != 0) {
+    fail(file, root["tile_cells"], "tile_cells", "not a power of two in 4..4096");
+  }
   const YAML::Node tiles = root["tiles"];
   if (!tiles || !tiles.IsSequence()) fail(file, root, "tiles", "missing list");
   for (const auto& t : tiles) {
     if (!t.IsSequence() || t.size() != 2) fail(file, t, "tiles", "expected [tx, ty]");
-    m.tiles.push_back({t[0].as<std::int32_t>(), t[1].as<std::int32_t>()});
+    try {
+      m.tiles.push_back({t[0].as<std::int32_t>(), t[1].as<std::int32_t>()});
+    } catch (const YAML::Exception&) {
+      fail(file, t, "tiles", "expected [tx, ty] of 32-bit integers");
+    }
   }
-  if (const YAML::Node ins = root["inputs"]) {
-    for (const auto& s : ins) info.inputs.push_back(s.as<std::string>());
+  try {
+    if (const YAML::Node ins = root["inputs"]) {
+      for (const auto& s : ins) info.inputs.push_back(s.as<std::string>());
+    }
+  } catch (const YAML::Exception&) {
+    fail(file, root["inputs"], "inputs", "expected a list of names");
   }
-  if (const YAML::Node b = root["build"]) {
-    for (const auto& kv : b) info.build[kv.first.as<std::string>()] = kv.second.as<std::string>();
+  try {
+    if (const YAML::Node b = root["build"]) {
+      for (const auto& kv : b) info.build[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    }
+  } catch (const YAML::Exception&) {
+    fail(file, root["build"], "build", "expected a mapping of names to text");
   }
   return info;
 }

@@ -21,6 +21,8 @@ struct MapFolderInfo {
 
 /// Reads <folder>/map.yaml. Throws std::runtime_error("<file>:<line>: <field>: <problem>").
 [[nodiscard]] MapFolderInfo load_map_info(const std::string& folder);
+/// Same, from the text of a map.yaml (file is used in messages).
+[[nodiscard]] MapFolderInfo parse_map_info(const std::string& yaml_text, const std::string& file);
 /// Writes <folder>/map.yaml (creates the folder).
 void save_map_info(const std::string& folder, const MapFolderInfo& info);
 

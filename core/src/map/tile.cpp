@@ -59,7 +59,7 @@ bool take(std::span<const std::uint8_t>& in, std::vector<T>& v, std::size_t n) {
   const std::size_t bytes = n * sizeof(T);
   if (in.size() < bytes) return false;
   v.resize(n);
-  std::memcpy(v.data(), in.data(), bytes);
+  if (bytes != 0) std::memcpy(v.data(), in.data(), bytes);  // data() may be null when empty
   in = in.subspan(bytes);
   return true;
 }

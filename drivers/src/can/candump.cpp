@@ -40,6 +40,14 @@ bool parse_dec(std::string_view s, std::uint64_t& out) noexcept {
 
 bool space(char c) noexcept { return c == ' ' || c == '\t'; }
 
+// Interface names as the kernel prints them: printable ASCII, no spaces.
+bool printable_name(std::string_view s) noexcept {
+  return std::all_of(s.begin(), s.end(), [](char c) { return c > ' ' && c < 0x7F; });
+}
+
+// Whole seconds whose nanoseconds still fit a signed 64-bit stamp (year 2262).
+constexpr std::uint64_t kMaxStampSeconds = 9'223'372'035;
+
 // Next whitespace-separated token of s from pos.
 std::string_view token(std::string_view s, std::size_t& pos) noexcept {
   while (pos < s.size() && space(s[pos])) ++pos;
@@ -103,14 +111,16 @@ CandumpLine parse_candump_line(std::string_view line, CanFrame& out) noexcept {
   const std::string_view frac_s = stamp.substr(dot + 1);
   std::uint64_t sec = 0, frac = 0;
   if (sec_s.size() > 12 || !parse_dec(sec_s, sec) || !parse_dec(frac_s, frac) ||
-      (frac_s.size() != 6 && frac_s.size() != 9)) {
+      (frac_s.size() != 6 && frac_s.size() != 9) || sec > kMaxStampSeconds) {
     return CandumpLine::kMalformed;
   }
   std::size_t pos = close + 1;
   if (pos < line.size() && !space(line[pos])) return CandumpLine::kMalformed;
   const std::string_view ifname = token(line, pos);
   const std::string_view frame = token(line, pos);  // anything after it is ignored
-  if (ifname.empty() || ifname.size() >= kIfNameLen || frame.empty()) return CandumpLine::kMalformed;
+  if (ifname.empty() || ifname.size() >= kIfNameLen || !printable_name(ifname) || frame.empty()) {
+    return CandumpLine::kMalformed;
+  }
 
   CanFrame f;
   f.stamp_ns = static_cast<std::int64_t>(sec * 1'000'000'000 + (frac_s.size() == 6 ? frac * 1000 : frac));

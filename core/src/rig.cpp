@@ -16,7 +16,14 @@ Eigen::Matrix3d rotation_from_rpy_deg(double roll, double pitch, double yaw) {
 
 Eigen::Vector3d rpy_deg_from_rotation(const Eigen::Matrix3d& r) {
   constexpr double k = 180.0 / std::numbers::pi;
-  const double pitch = std::asin(std::clamp(-r(2, 0), -1.0, 1.0));
+  const double cos_pitch = std::hypot(r(0, 0), r(1, 0));
+  const double pitch = std::atan2(-r(2, 0), cos_pitch);
+  if (cos_pitch < 1e-9) {
+    // Pitch ±90°: roll and yaw turn about the same axis and only their difference (sum) is
+    // defined; the elements the general case divides by are rounding noise. Yaw 0 takes it all.
+    const double roll = std::atan2(-r(2, 0) * r(0, 1), r(1, 1));
+    return {roll * k, pitch * k, 0.0};
+  }
   const double roll = std::atan2(r(2, 1), r(2, 2));
   const double yaw = std::atan2(r(1, 0), r(0, 0));
   return {roll * k, pitch * k, yaw * k};

@@ -23,6 +23,7 @@ void check_keys(const std::string& name, const YAML::Node& map, const std::strin
                 const std::set<std::string>& allowed) {
   if (!map.IsMap()) fail(name, map, where, "expected a mapping");
   for (const auto& kv : map) {
+    if (!kv.first.IsScalar()) fail(name, kv.first, where, "expected a field name");
     const auto key = kv.first.as<std::string>();
     if (allowed.count(key) == 0) fail(name, kv.first, where + "." + key, "unknown field");
   }

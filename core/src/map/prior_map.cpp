@@ -1,6 +1,7 @@
 #include "pitseg/core/map/prior_map.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -54,6 +55,19 @@ MapUpdate PriorMap::load_all_near(double x, double y) {
 
 MapUpdate PriorMap::refresh(double x, double y, std::size_t budget) {
   MapUpdate u;
+  // Tile keys are 32-bit: a position this far out (or not a number) is off every map, and the
+  // window arithmetic below stays far from overflow.
+  constexpr double kMaxTileIndex = 1 << 30;
+  if (!(std::abs(x) < kMaxTileIndex * meta_.tile_size() &&
+        std::abs(y) < kMaxTileIndex * meta_.tile_size())) {
+    for (Slot& sl : window_) {
+      if (!sl.used) continue;
+      sl = Slot{};
+      ++u.evicted;
+      --loaded_count_;
+    }
+    return u;
+  }
   const auto n = static_cast<std::int32_t>(config_.window_tiles);
   const TileKey centre = meta_.tile_of(x, y);
   const std::int32_t nx0 = centre.tx - n / 2;

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -27,9 +28,15 @@ struct MapMetadata {
   [[nodiscard]] double tile_size() const noexcept {
     return static_cast<double>(cell_size) * tile_cells;
   }
+  /// The tile holding (x, y); saturates at the int32 range (NaN gives the lowest key).
   [[nodiscard]] TileKey tile_of(double x, double y) const noexcept {
     const double s = tile_size();
-    return {static_cast<std::int32_t>(std::floor(x / s)), static_cast<std::int32_t>(std::floor(y / s))};
+    auto index = [](double v) {
+      if (!(v > -2147483648.0)) return std::numeric_limits<std::int32_t>::min();
+      if (v >= 2147483647.0) return std::numeric_limits<std::int32_t>::max();
+      return static_cast<std::int32_t>(v);
+    };
+    return {index(std::floor(x / s)), index(std::floor(y / s))};
   }
 };
 

@@ -25,6 +25,9 @@ const char* to_string(FallbackReason r) noexcept {
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::size_t kMaxBoundary = 40'000;
+// A sensor-frame coordinate this large (or NaN/Inf) is garbage, not a lidar return (the M1
+// reaches 200 m): such points are invalid, which keeps every later cell index in range.
+constexpr float kMaxPointCoordinate = 10'000.0F;
 }  // namespace
 
 FallbackConfig fallback_config(const SegmenterConfig& c, const Rig& r) {
@@ -118,7 +121,8 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   s.low_idx.clear();
   for (std::size_t i = 0; i < n; ++i) {
     labels[i] = 0;
-    if (f.valid[i] != 0 && std::isfinite(f.x[i]) && std::isfinite(f.y[i]) && std::isfinite(f.z[i])) {
+    if (f.valid[i] != 0 && std::abs(f.x[i]) < kMaxPointCoordinate &&
+        std::abs(f.y[i]) < kMaxPointCoordinate && std::abs(f.z[i]) < kMaxPointCoordinate) {
       s.valid_idx.push_back(static_cast<std::uint32_t>(i));
     }
   }

@@ -112,7 +112,8 @@ class Segmenter {
   Segmenter(const Segmenter&) = delete;
   Segmenter& operator=(const Segmenter&) = delete;
 
-  /// Labels frame into labels (labels.size() == frame.size(), DESIGN.md label byte).
+  /// Labels frame into labels (labels.size() == frame.size(), DESIGN.md label byte). A point
+  /// flagged valid whose coordinates are NaN, infinite or beyond ±10 km counts as invalid (0).
   FrameReport segment(const FrameView& frame, const PoseBuffer& poses, std::span<std::uint8_t> labels);
 
   /// The last frame's ROI outline (vehicle heading frame, metres).

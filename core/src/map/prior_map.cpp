@@ -159,7 +159,7 @@ std::size_t PriorMap::boundary_near(float x, float y, float radius,
     for (const BoundaryPoint& b : sl.tile->boundary) {
       const float ex = b.x - x;
       const float ey = b.y - y;
-      if (ex * ex + ey * ey > r2) continue;
+      if (!(ex * ex + ey * ey <= r2)) continue;  // also drops NaN points of a corrupt tile
       if (n == out.size()) return n;
       out[n++] = b;
     }

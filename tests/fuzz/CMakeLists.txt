@@ -54,3 +54,9 @@ if(PITSEG_BUILD_TESTS)
   pitseg_target_warnings(pitseg_fuzz_make_corpus)
   pitseg_relax_test_warnings(pitseg_fuzz_make_corpus)
 endif()
+
+if(PITSEG_BUILD_FUZZERS)
+  # The core is numeric loops over whole frames: tracing every comparison there (for the fuzzer's
+  # value profile) triples the cost of a run and finds no magic numbers. Edge coverage stays.
+  target_compile_options(pitseg_core PRIVATE -fno-sanitize-coverage=trace-cmp)
+endif()

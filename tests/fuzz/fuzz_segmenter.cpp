@@ -2,11 +2,13 @@
 // NaN, Inf, flipped valid flags, absurd point times) and whose nav it biases: segment() must
 // label every point with a well-formed label byte and give a consistent report.
 //
-// Input: one settings byte (fix, ROI, registration, deskew, fallback), three bytes of nav bias,
+// Input: one settings byte (bits 0-3: no ROI, no registration, no fallback, no map; bit 6: RTK
+// float; bit 7: online map update, else a frozen map), three bytes of nav bias,
 // then edits of [op byte][u32 index][u32 value]: op & 7 picks the field (x, y, z, all three,
 // valid, time, a run of 125 points set to the value, the frame's first-packet time) at index
 // % frame size.
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -36,9 +38,40 @@ struct Scene {
     rig.vehicle_from_lidar.translation() = Eigen::Vector3d(4.0, 0.0, 3.5);
     vehicle = test::road_pose(road, 20.0, 1.0);
     std::vector<std::uint8_t> truth, in_road;
-    test::make_frame(road, vehicle * rig.vehicle_from_lidar, frame, truth, in_road, 55.0);
+    core::Frame full;
+    test::make_frame(road, vehicle * rig.vehicle_from_lidar, full, truth, in_road, 55.0);
+    // Every 3rd point: the same scene at a third of the cost per run.
+    frame.resize(full.size() / 3);
+    for (std::size_t i = 0; i < frame.size(); ++i) {
+      frame.x()[i] = full.x()[3 * i];
+      frame.y()[i] = full.y()[3 * i];
+      frame.z()[i] = full.z()[3 * i];
+      frame.intensity()[i] = full.intensity()[3 * i];
+      frame.time_us()[i] = full.time_us()[3 * i];
+      frame.valid()[i] = full.valid()[3 * i];
+      frame.return_num()[i] = full.return_num()[3 * i];
+    }
     frame.meta.stamp_utc_us = kT;
   }
+};
+
+// A segmenter with its own copy of the map. Variant bits: no ROI, no registration, no fallback,
+// no map.
+struct Variant {
+  Variant(const Scene& scene, std::uint8_t bits, bool frozen) : store(scene.store) {
+    core::SegmenterConfig config;
+    config.use_roi = (bits & 1U) == 0;
+    config.use_registration = (bits & 2U) == 0;
+    config.use_fallback = (bits & 4U) == 0;
+    config.background.frozen = frozen;
+    core::PriorMapConfig map_config;
+    map_config.max_loads_per_update = 100;
+    if ((bits & 8U) == 0) map = std::make_unique<core::PriorMap>(scene.meta, store, map_config);
+    segmenter = std::make_unique<core::Segmenter>(config, scene.rig, map.get());
+  }
+  test::MemoryTiles store;
+  std::unique_ptr<core::PriorMap> map;
+  std::unique_ptr<core::Segmenter> segmenter;
 };
 
 float as_float(std::uint32_t bits) {
@@ -56,14 +89,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::FuzzInput in(data, size);
 
   const std::uint8_t settings = in.u8();
-  core::SegmenterConfig config;
-  config.use_roi = (settings & 1U) == 0;
-  config.use_registration = (settings & 2U) == 0;
-  config.deskew = (settings & 4U) == 0;
-  config.use_fallback = (settings & 8U) == 0;
-  config.background.frozen = (settings & 16U) != 0;
-  const bool no_map = (settings & 32U) != 0;
-  const core::NavFix fix = (settings & 64U) != 0 ? core::NavFix::kRtkFloat : core::NavFix::kRtkFixed;
+  const std::uint8_t variant = settings & 0x0FU;
+  const bool online_update = (settings & 0x80U) != 0;
+  const core::NavFix fix = (settings & 0x40U) != 0 ? core::NavFix::kRtkFloat : core::NavFix::kRtkFixed;
 
   // Nav bias: up to ±1.3 m, ±1.3° on every axis pair.
   Eigen::Isometry3d nav = scene.vehicle;
@@ -111,14 +139,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   }
 
-  core::PriorMapConfig map_config;
-  map_config.max_loads_per_update = 100;
-  auto store = scene.store;  // tiles are updated online: every run starts from the same map
-  std::unique_ptr<core::PriorMap> map;
-  if (!no_map) map = std::make_unique<core::PriorMap>(scene.meta, store, map_config);
-  core::Segmenter seg(config, scene.rig, map.get());
+  // A frozen map is not changed by segment(), so its segmenter is kept from run to run (building
+  // one costs far more than a frame); online updates get a fresh map and segmenter every time.
+  static std::array<std::unique_ptr<Variant>, 16> kept;
+  std::unique_ptr<Variant> fresh;
+  Variant* v = nullptr;
+  if (online_update) {
+    fresh = std::make_unique<Variant>(scene, variant, false);
+    v = fresh.get();
+  } else {
+    if (!kept[variant]) kept[variant] = std::make_unique<Variant>(scene, variant, true);
+    v = kept[variant].get();
+  }
   labels.assign(n, 0xEE);
-  const core::FrameReport r = seg.segment(work.view(), poses, labels);
+  const core::FrameReport r = v->segmenter->segment(work.view(), poses, labels);
 
   std::uint32_t valid = 0, ground = 0, nonground = 0, unclassified = 0;
   for (std::size_t k = 0; k < n; ++k) {

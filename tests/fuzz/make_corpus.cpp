@@ -401,7 +401,8 @@ void segmenter_seeds() {
   u32(nan, 30000);
   u32(nan, 0x4E6E6B28U);  // 1e9
   write("segmenter", "nan_inf_points", nan);
-  write("segmenter", "fallback_no_map", Bytes{0x20 | 0x04, 0, 0, 0});
+  write("segmenter", "fallback_no_map", Bytes{0x08, 0, 0, 0});
+  write("segmenter", "online_update", Bytes{0x80, 5, 5, 5});
 }
 
 }  // namespace

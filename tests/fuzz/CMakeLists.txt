@@ -9,12 +9,15 @@ endif()
 # pitseg_fuzz_target(<name> SOURCES ... DEPS ...): pitseg_fuzz_<name> (libFuzzer) in a fuzz build,
 # else pitseg_fuzz_replay_<name>; either way the test fuzz_replay.<name> runs the kept inputs.
 function(pitseg_fuzz_target name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_TRACE_CMP" "" "SOURCES;DEPS" ${ARGN})
   set(inputs ${PITSEG_FUZZ_DIR}/corpus/${name} ${PITSEG_FUZZ_DIR}/regressions/${name})
   set(targets)
   if(PITSEG_BUILD_FUZZERS)
     add_executable(pitseg_fuzz_${name} ${ARG_SOURCES})
     target_link_options(pitseg_fuzz_${name} PRIVATE -fsanitize=fuzzer)
+    if(ARG_NO_TRACE_CMP)  # harness loops over whole frames: comparison tracing only costs there
+      target_compile_options(pitseg_fuzz_${name} PRIVATE -fno-sanitize-coverage=trace-cmp)
+    endif()
     list(APPEND targets pitseg_fuzz_${name})
     # The fuzzer itself runs each kept input once when given files (-runs=0 on folders).
     add_test(NAME fuzz_replay.${name} COMMAND pitseg_fuzz_${name} -runs=0 ${inputs})
@@ -33,7 +36,7 @@ function(pitseg_fuzz_target name)
   set_tests_properties(fuzz_replay.${name} PROPERTIES LABELS "unit;fuzz")
 endfunction()
 
-pitseg_fuzz_target(rsm1 SOURCES fuzz_rsm1.cpp DEPS pitseg::pitseg_drivers)
+pitseg_fuzz_target(rsm1 NO_TRACE_CMP SOURCES fuzz_rsm1.cpp DEPS pitseg::pitseg_drivers)
 pitseg_fuzz_target(net SOURCES fuzz_net.cpp DEPS pitseg::pitseg_drivers)
 pitseg_fuzz_target(pcap SOURCES fuzz_pcap.cpp DEPS pitseg::pitseg_drivers)
 pitseg_fuzz_target(cgi610_serial SOURCES fuzz_cgi610_serial.cpp DEPS pitseg::pitseg_drivers)
@@ -42,7 +45,7 @@ pitseg_fuzz_target(cannelloni SOURCES fuzz_cannelloni.cpp DEPS pitseg::pitseg_dr
 pitseg_fuzz_target(rig_yaml SOURCES fuzz_rig_yaml.cpp DEPS pitseg::pitseg_config)
 pitseg_fuzz_target(map_yaml SOURCES fuzz_map_yaml.cpp DEPS pitseg::pitseg_config)
 pitseg_fuzz_target(map_tile SOURCES fuzz_map_tile.cpp DEPS pitseg::pitseg_core)
-pitseg_fuzz_target(segmenter SOURCES fuzz_segmenter.cpp DEPS pitseg::pitseg_core)
+pitseg_fuzz_target(segmenter NO_TRACE_CMP SOURCES fuzz_segmenter.cpp DEPS pitseg::pitseg_core)
 
 if(PITSEG_BUILD_TESTS)
   # Regenerates corpus/ from the tests' data and the spec vectors (not run by CTest).

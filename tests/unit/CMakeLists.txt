@@ -11,6 +11,7 @@ pitseg_test(pitseg_unit_core
     core_pose_test.cpp
     core_metrics_test.cpp
     config_rig_test.cpp
+    config_map_test.cpp
   DEPS pitseg::pitseg_core pitseg::pitseg_config
   LABELS unit)
 target_compile_definitions(pitseg_unit_core PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

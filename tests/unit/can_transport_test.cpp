@@ -118,6 +118,14 @@ TEST(Candump, RejectsWhatIsNotTheGrammar) {
   EXPECT_EQ(parse_candump_line(fd64, f), CandumpLine::kFrame);
   EXPECT_EQ(f.len, 64);
   EXPECT_EQ(parse_candump_line(fd64 + "AA", f), CandumpLine::kMalformed);
+  // Found by fuzz_can: seconds whose nanoseconds overflow int64 wrapped to a negative stamp, and
+  // a NUL in the interface name made the name vanish.
+  EXPECT_EQ(parse_candump_line("(9716022857.450600) can0 323#11", f), CandumpLine::kMalformed);
+  ASSERT_EQ(parse_candump_line("(9223372035.999999) can0 323#11", f), CandumpLine::kFrame);
+  EXPECT_EQ(f.stamp_ns, 9'223'372'035'999'999'000);
+  using std::string_view_literals::operator""sv;
+  EXPECT_EQ(parse_candump_line("(1.400000) c\0n0 323#11"sv, f), CandumpLine::kMalformed);
+  EXPECT_EQ(parse_candump_line("(1.400000) can\x01 323#11", f), CandumpLine::kMalformed);
 }
 
 TEST(Candump, FormatterRoundTripsAndMatchesTheSpecLines) {

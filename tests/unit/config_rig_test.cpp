@@ -50,7 +50,23 @@ TEST(RigYaml, ErrorsNameTheField) {
   expect_error("nav:\n  altitude_datum: geoid\n", "nav.altitude_datum");
   expect_error("nav:\n  leap_seconds: 18.5\n", "nav.leap_seconds");
   expect_error("lidar: [1, 2\n", "bad.yaml:");
+  expect_error("{[]: 1}\n", "rig: expected a field name");  // fuzz_rig_yaml
   EXPECT_THROW((void)load_rig("/nonexistent/rig.yaml"), std::runtime_error);
+}
+
+// A lidar looking straight down (pitch 90°): roll and yaw are one rotation there, and the file
+// written back must still give the same mount (fuzz_rig_yaml found it did not).
+TEST(RigYaml, PitchNinetyRoundTrips) {
+  for (const double pitch : {90.0, -90.0}) {
+    core::Rig rig;
+    rig.vehicle_from_lidar.linear() = core::rotation_from_rpy_deg(10.0, pitch, 184.0);
+    const core::Rig back = parse_rig(format_rig(rig), "roundtrip");
+    EXPECT_TRUE(back.vehicle_from_lidar.linear().isApprox(rig.vehicle_from_lidar.linear(), 1e-9))
+        << "pitch " << pitch << "\n" << back.vehicle_from_lidar.linear();
+    const Eigen::Vector3d rpy = core::rpy_deg_from_rotation(rig.vehicle_from_lidar.linear());
+    EXPECT_NEAR(rpy.y(), pitch, 1e-9);
+    EXPECT_EQ(rpy.z(), 0.0);
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "pitseg/core/map/prior_map.hpp"
 #include "pitseg/core/map/tile.hpp"
@@ -159,6 +160,39 @@ TEST(PriorMap, NegativeCoordinatesMapToTheRightCells) {
   ASSERT_TRUE(c.loaded());
   EXPECT_FLOAT_EQ(c.cx, -0.25F);
   EXPECT_FLOAT_EQ(c.cy, -0.25F);
+}
+
+// Found by fuzz_map_tile: a tile without boundary points (memcpy into an empty layer), a corrupt
+// tile's NaN boundary point passing the radius test, positions beyond the int32 tile keys.
+TEST(PriorMap, SurvivesEmptyLayersNanBoundaryAndFarPositions) {
+  MapTile t = sample_tile();
+  t.key = {0, 0};
+  t.boundary.clear();
+  MapTile back;
+  ASSERT_EQ(decode_tile(encode_tile(t), back), "");
+  EXPECT_TRUE(back.boundary.empty());
+
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  t.boundary = {{nan, 1.0F, 0.0F}, {1.0F, nan, 0.0F}, {1.0F, 1.0F, 0.0F}};
+  test::MemoryTiles store;
+  store.bytes[{0, 0}] = encode_tile(t);
+  MapMetadata meta;
+  meta.cell_size = 0.5F;
+  meta.tile_cells = 16;
+  meta.tiles = {{0, 0}};
+  PriorMap map(meta, store);
+  EXPECT_EQ(map.load_all_near(4.0, 4.0).loaded, 1U);
+  std::vector<BoundaryPoint> out(8);
+  ASSERT_EQ(map.boundary_near(0.0F, 0.0F, 5.0F, out), 1U);
+  EXPECT_EQ(out[0].x, 1.0F);
+
+  EXPECT_EQ(meta.tile_of(1e300, -1e300).tx, std::numeric_limits<std::int32_t>::max());
+  EXPECT_EQ(meta.tile_of(1e300, -1e300).ty, std::numeric_limits<std::int32_t>::min());
+  const MapUpdate far = map.update(1e15, 0.0);  // off every map: the window empties
+  EXPECT_EQ(far.evicted, 1U);
+  EXPECT_EQ(map.tiles_loaded(), 0U);
+  EXPECT_EQ(map.update(std::nan(""), 0.0).loaded, 0U);
+  EXPECT_EQ(map.load_all_near(4.0, 4.0).loaded, 1U);  // and back
 }
 
 }  // namespace

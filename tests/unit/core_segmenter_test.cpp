@@ -2,6 +2,8 @@
 // biased nav, and every fallback reason.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "pitseg/core/labels.hpp"
 #include "pitseg/core/segmenter.hpp"
 #include "support/synthetic_world.hpp"
@@ -192,6 +194,30 @@ INSTANTIATE_TEST_SUITE_P(Nav, LateralError,
                          ::testing::Values(std::tuple{0.1, 0.0, 20.0}, std::tuple{0.25, 0.6, 20.0},
                                            std::tuple{0.5, 0.0, 20.0}, std::tuple{-0.4, -0.8, 20.0},
                                            std::tuple{0.3, 0.5, -60.0}));
+
+// Found by fuzz_segmenter: a valid-flagged point at 1e25 m overflowed the ROI's and the
+// registration's cell indices. Such points (and NaN/Inf ones) are invalid: label 0, not counted.
+TEST(Segmenter, GarbageCoordinatesAreInvalidPoints) {
+  Scene sc;
+  PriorMap map(sc.meta, sc.store, all_tiles());
+  Segmenter seg(SegmenterConfig{}, sc.rig, &map);
+  const PoseBuffer nav = sc.nav(sc.true_vehicle);
+  const std::uint32_t valid = seg.segment(sc.frame.view(), nav, sc.labels).valid;
+  std::vector<std::size_t> bad;
+  for (std::size_t i = 0; i < sc.frame.size() && bad.size() < 3; ++i) {
+    if (sc.frame.valid()[i] != 0) bad.push_back(i);
+  }
+  ASSERT_EQ(bad.size(), 3U);
+  sc.frame.x()[bad[0]] = 1e25F;
+  sc.frame.z()[bad[1]] = -20'000.0F;
+  sc.frame.y()[bad[2]] = std::numeric_limits<float>::quiet_NaN();
+  PriorMap map2(sc.meta, sc.store, all_tiles());
+  Segmenter seg2(SegmenterConfig{}, sc.rig, &map2);
+  const FrameReport r = seg2.segment(sc.frame.view(), nav, sc.labels);
+  EXPECT_EQ(r.valid, valid - 3);
+  for (const std::size_t i : bad) EXPECT_EQ(sc.labels[i], 0) << i;
+  EXPECT_EQ(r.fallback, FallbackReason::kNone);
+}
 
 }  // namespace
 }  // namespace pitseg::core

@@ -40,3 +40,5 @@ if(PITSEG_BUILD_TESTS OR PITSEG_BUILD_BENCHMARKS OR PITSEG_BUILD_FUZZERS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+include(PitsegPackage)  # install rules + cpack -G DEB

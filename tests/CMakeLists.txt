@@ -35,3 +35,18 @@ endif()
 if(PITSEG_BUILD_TESTS OR PITSEG_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# The Debian package (cpack -G DEB) of a default build, inspected and extracted into a scratch
+# root. Needs the tool built; skipped (77) without dpkg-deb.
+if(PITSEG_BUILD_TESTS AND TARGET pitseg AND NOT PITSEG_SANITIZE)
+  if(TARGET pitsegd)
+    set(_with_daemon with-daemon)
+  else()
+    set(_with_daemon no-daemon)
+  endif()
+  add_test(NAME e2e.debian_package
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_VERSION}
+            ${_with_daemon})
+  set_tests_properties(e2e.debian_package PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 600
+                       RUN_SERIAL TRUE)
+endif()

@@ -1,14 +1,15 @@
+# LABELS threads: sockets, ptys and threads; the TSan step of .ci/run runs this label.
 pitseg_test(pitseg_integration_net
   SOURCES udp_source_test.cpp
   DEPS pitseg::pitseg_drivers
-  LABELS integration)
+  LABELS integration threads)
 
 pitseg_test(pitseg_integration_nav
   SOURCES
     cannelloni_loopback_test.cpp
     serial_pty_test.cpp
   DEPS pitseg::pitseg_drivers
-  LABELS integration)
+  LABELS integration threads)
 
 # pitseg nav on the real logs and the spec's CAN lines: what the report must say.
 if(TARGET pitseg)

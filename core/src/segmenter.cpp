@@ -25,6 +25,9 @@ const char* to_string(FallbackReason r) noexcept {
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::size_t kMaxBoundary = 40'000;
+// A sensor-frame coordinate this large (or NaN/Inf) is garbage, not a lidar return (the M1
+// reaches 200 m): such points are invalid, which keeps every later cell index in range.
+constexpr float kMaxPointCoordinate = 10'000.0F;
 }  // namespace
 
 FallbackConfig fallback_config(const SegmenterConfig& c, const Rig& r) {
@@ -118,7 +121,8 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   s.low_idx.clear();
   for (std::size_t i = 0; i < n; ++i) {
     labels[i] = 0;
-    if (f.valid[i] != 0 && std::isfinite(f.x[i]) && std::isfinite(f.y[i]) && std::isfinite(f.z[i])) {
+    if (f.valid[i] != 0 && std::abs(f.x[i]) < kMaxPointCoordinate &&
+        std::abs(f.y[i]) < kMaxPointCoordinate && std::abs(f.z[i]) < kMaxPointCoordinate) {
       s.valid_idx.push_back(static_cast<std::uint32_t>(i));
     }
   }
@@ -256,11 +260,12 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // 6. Background subtraction against the (registered) map ground.
   const BackgroundConfig& bg = config_.background;
   const bool registered = rep.registration.stage1_ok;
-  const float tilt_sigma =
-      static_cast<float>((registered ? double{bg.tilt_sigma_deg} : double{q.sigma_att_deg}) * kDeg);
+  const float tilt_sigma = static_cast<float>(
+      (registered ? static_cast<double>(bg.tilt_sigma_deg) : static_cast<double>(q.sigma_att_deg)) *
+      kDeg);
   const float z_sigma = registered ? std::max(bg.z_sigma, 0.5F * rep.registration.rms) : q.sigma_z;
   const float base_var = bg.sigma_floor * bg.sigma_floor + z_sigma * z_sigma;
-  const float angle_sigma = static_cast<float>(double{bg.angle_sigma_deg} * kDeg);
+  const float angle_sigma = static_cast<float>(static_cast<double>(bg.angle_sigma_deg) * kDeg);
   const float horiz_var_per_m2 = tilt_sigma * tilt_sigma + angle_sigma * angle_sigma;
   const float range_var = bg.range_sigma * bg.range_sigma;
   const bool update = !bg.frozen && bg.update_rate > 0.0F && registered;

@@ -1,6 +1,7 @@
 #include "pitseg/core/map/prior_map.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -54,6 +55,19 @@ MapUpdate PriorMap::load_all_near(double x, double y) {
 
 MapUpdate PriorMap::refresh(double x, double y, std::size_t budget) {
   MapUpdate u;
+  // Tile keys are 32-bit: a position this far out (or not a number) is off every map, and the
+  // window arithmetic below stays far from overflow.
+  constexpr double kMaxTileIndex = 1 << 30;
+  if (!(std::abs(x) < kMaxTileIndex * meta_.tile_size() &&
+        std::abs(y) < kMaxTileIndex * meta_.tile_size())) {
+    for (Slot& sl : window_) {
+      if (!sl.used) continue;
+      sl = Slot{};
+      ++u.evicted;
+      --loaded_count_;
+    }
+    return u;
+  }
   const auto n = static_cast<std::int32_t>(config_.window_tiles);
   const TileKey centre = meta_.tile_of(x, y);
   const std::int32_t nx0 = centre.tx - n / 2;
@@ -136,16 +150,16 @@ std::size_t PriorMap::boundary_near(float x, float y, float radius,
   std::size_t n = 0;
   const float r2 = radius * radius;
   const double s = meta_.tile_size();
-  const double px = x, py = y;
+  const auto px = static_cast<double>(x), py = static_cast<double>(y);
   for (const Slot& sl : window_) {
     if (!sl.used) continue;
     const double dx = std::max({sl.key.tx * s - px, 0.0, px - (sl.key.tx + 1) * s});
     const double dy = std::max({sl.key.ty * s - py, 0.0, py - (sl.key.ty + 1) * s});
-    if (dx * dx + dy * dy > double{r2}) continue;
+    if (dx * dx + dy * dy > static_cast<double>(r2)) continue;
     for (const BoundaryPoint& b : sl.tile->boundary) {
       const float ex = b.x - x;
       const float ey = b.y - y;
-      if (ex * ex + ey * ey > r2) continue;
+      if (!(ex * ex + ey * ey <= r2)) continue;  // also drops NaN points of a corrupt tile
       if (n == out.size()) return n;
       out[n++] = b;
     }

@@ -45,6 +45,7 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # pitseg_<version>_<arch>.deb
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # Depends from dpkg-shlibdeps on the binaries
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "procps")  # /bin/kill: the unit's ExecReload (SIGHUP reopens logs)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 
 # Maintainer scripts: conffiles always; systemd reloads only when the package ships a unit.

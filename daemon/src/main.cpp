@@ -130,15 +130,8 @@ int run(const Options& o) {
       daemon::reopen_logs();
       spdlog::info("SIGHUP: log file reopened");
     }
-    if (pipeline->finished()) {
-      stop_at = now;
-      if (pipeline->failed()) {
-        spdlog::critical("an input failed for good; exiting so that the service manager restarts pitsegd");
-      } else {
-        spdlog::info("replay finished");
-      }
-      break;
-    }
+    // Read before the status, so that the last frames' flags are logged before a finished replay ends.
+    const bool finished = pipeline->finished();
     if (o.duration_s > 0 && static_cast<double>(now - t0) * 1e-9 >= o.duration_s) {
       stop_at = now;
       spdlog::info("--duration reached: stopping");
@@ -166,6 +159,15 @@ int run(const Options& o) {
       if (!on.empty()) spdlog::warn("degraded: {}", on);
       if (!off.empty()) spdlog::info("recovered: {}", off);
       last_flags = flags;
+    }
+    if (finished) {
+      stop_at = now;
+      if (pipeline->failed()) {
+        spdlog::critical("an input failed for good; exiting so that the service manager restarts pitsegd");
+      } else {
+        spdlog::info("replay finished");
+      }
+      break;
     }
     if (now >= next_status) {
       sd.status(daemon::format_status_line(st));

@@ -74,9 +74,11 @@ if [ -z "$units" ]; then
 elif ! command -v systemd-analyze > /dev/null; then
   echo "systemd-analyze not found: unit check skipped"
 else
+  # The unit as installed, its ExecStart pointed at the installed binary (verify needs it to exist).
   for u in $units; do
-    systemd-analyze verify --root="$root" "$u" || fail "systemd-analyze verify rejects $(basename "$u")"
-    echo "systemd-analyze verify accepts $(basename "$u")"
+    "$source/systemd/verify.sh" "$root/usr/bin/pitsegd" "$u" > "$work/verify.log" 2>&1 ||
+      { cat "$work/verify.log" >&2; fail "systemd-analyze verify rejects $(basename "$u")"; }
+    echo "systemd-analyze verify accepts $(basename "$u") as installed"
   done
 fi
 echo "package ok"

@@ -22,7 +22,13 @@ function(pitseg_test name)
   target_include_directories(${name} PRIVATE ${PITSEG_TESTS_DIR})
   pitseg_target_warnings(${name})
   pitseg_relax_test_warnings(${name})
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} TEST_LIST ${name}_TESTS DISCOVERY_TIMEOUT 60)
+  # Labels are set by a file CTest reads after the discovered list: gtest_discover_tests' own
+  # PROPERTIES flattens a list ("unit;threads" would become LABELS unit + a property "threads").
+  set(_labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${_labels_file}
+       "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${ARG_LABELS}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_labels_file})
 endfunction()
 
 if(PITSEG_BUILD_TESTS)

@@ -40,7 +40,7 @@ if(TARGET pitseg_daemon)
   pitseg_test(pitseg_integration_daemon
     SOURCES daemon_pipeline_test.cpp ${PITSEG_TESTS_DIR}/unit/alloc_counter.cpp
     DEPS pitseg::pitseg_daemon
-    LABELS integration)
+    LABELS integration threads)
 endif()
 
 # pitseg sim end to end: recordings decoded by our own drivers, truth checks, determinism.

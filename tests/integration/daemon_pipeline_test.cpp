@@ -317,6 +317,10 @@ TEST(DaemonPipeline, DegradedStatesShowInEveryOutput) {
 // Steady state: between the 5th and the 15th published frame no thread of the pipeline allocates
 // (lidar decode and assembly, nav parsing, the core, shared memory, UDP, status).
 TEST(DaemonPipeline, SteadyStateAllocatesNothingPerFrame) {
+#if defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "under ThreadSanitizer the core is several times slower than the 10 Hz this test "
+                  "needs (frames are skipped, not published); the default and ASan builds count";
+#endif
   test::TempDir dir("pipeline_alloc");
   test::RecordingSpec spec;
   spec.frames = 20;
@@ -337,7 +341,9 @@ TEST(DaemonPipeline, SteadyStateAllocatesNothingPerFrame) {
   {
     test::AllocationScope scope;
     from = published();
-    while (published() < 15 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+    while (published() < 15 && !p.finished() && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(1ms);
+    }
     to = published();
     allocations = scope.count();
   }

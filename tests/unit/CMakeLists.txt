@@ -67,7 +67,7 @@ pitseg_test(pitseg_unit_publish
     publish_shm_test.cpp
     publish_udp_test.cpp
   DEPS pitseg::pitseg_drivers Threads::Threads
-  LABELS unit)
+  LABELS unit threads)
 target_compile_definitions(pitseg_unit_publish PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The daemon's configuration and building blocks.
@@ -77,7 +77,7 @@ if(TARGET pitseg_daemon)
       daemon_config_test.cpp
       daemon_parts_test.cpp
     DEPS pitseg::pitseg_daemon pitseg::pitseg_config
-    LABELS unit)
+    LABELS unit threads)
   target_compile_definitions(pitseg_unit_daemon PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 

@@ -74,3 +74,43 @@ void BM_Stage1Only(benchmark::State& state) {
 }
 BENCHMARK(BM_Stage1Only)->Unit(benchmark::kMillisecond);
 }  // namespace
+
+// The runtime map on its own: one cell look-up (what background subtraction does per point) at
+// pseudo-random positions over the loaded window, and the boundary points within the ROI window.
+namespace {
+void BM_MapCellQuery(benchmark::State& state) {
+  Fixture& fx = fixture();
+  core::PriorMapConfig mc;
+  mc.max_loads_per_update = 100;
+  core::PriorMap map(fx.meta, fx.store, mc);
+  (void)map.load_all_near(20.0, 1.0);
+  std::uint32_t s = 12345;
+  float sum = 0;
+  for (auto _ : state) {
+    s = s * 1664525U + 1013904223U;  // LCG: positions the branch predictor cannot learn
+    const float x = -30.0F + static_cast<float>(s >> 8U) * (200.0F / 16777216.0F);
+    const float y = -25.0F + static_cast<float>(s & 0xFFU) * (50.0F / 256.0F);
+    const core::CellRef c = map.cell(x, y);
+    if (c.has_ground()) sum += c.tile->ground_z[c.index];
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+BENCHMARK(BM_MapCellQuery)->Unit(benchmark::kNanosecond);
+
+void BM_MapBoundaryNear(benchmark::State& state) {
+  Fixture& fx = fixture();
+  core::PriorMapConfig mc;
+  mc.max_loads_per_update = 100;
+  core::PriorMap map(fx.meta, fx.store, mc);
+  (void)map.load_all_near(20.0, 1.0);
+  std::vector<core::BoundaryPoint> out(8192);
+  std::size_t n = 0;
+  for (auto _ : state) {
+    n = map.boundary_near(20.0F, 1.0F, 50.0F, out);
+    benchmark::DoNotOptimize(n);
+  }
+  state.counters["points"] = static_cast<double>(n);
+}
+BENCHMARK(BM_MapBoundaryNear)->Unit(benchmark::kMicrosecond);
+}  // namespace

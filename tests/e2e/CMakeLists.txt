@@ -17,8 +17,11 @@ if(TARGET pitsegd AND TARGET pitseg)
   add_dependencies(pitseg_e2e_daemon pitsegd pitseg)
 
   # The accelerated soak, short: 20 s at 2x (the 10-minute run is the same script by hand:
-  # tests/e2e/soak.sh <build dir> 600 2).
-  add_test(NAME pitseg_e2e_soak_short
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh ${CMAKE_BINARY_DIR} 20 2)
-  set_tests_properties(pitseg_e2e_soak_short PROPERTIES LABELS e2e TIMEOUT 180)
+  # tests/e2e/soak.sh <build dir> 600 2). Not under sanitizers: ASan's quarantine and shadow
+  # memory grow the RSS by design, and a sanitized core does not hold 2x real time.
+  if(NOT PITSEG_SANITIZE)
+    add_test(NAME pitseg_e2e_soak_short
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh ${CMAKE_BINARY_DIR} 20 2)
+    set_tests_properties(pitseg_e2e_soak_short PROPERTIES LABELS e2e TIMEOUT 180)
+  endif()
 endif()

@@ -26,8 +26,23 @@ target_include_directories(pitseg_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(pitseg_tools PRIVATE -Wno-double-promotion)
 target_include_directories(pitseg_tools SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
+# pitseg bench: the HIL bench's feeder, fault injectors, consumer and report (docs/bench.md).
+add_library(pitseg_bench STATIC
+  bench/bench.cpp
+  bench/daemon_process.cpp
+  bench/faults.cpp
+  bench/feeder.cpp
+  bench/latency_png.cpp
+  bench/monitor.cpp)
+add_library(pitseg::pitseg_bench ALIAS pitseg_bench)
+target_link_libraries(pitseg_bench PUBLIC pitseg::pitseg_tools pitseg::pitseg_drivers
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(pitseg_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+pitseg_target_warnings(pitseg_bench)
+
 add_executable(pitseg
   pitseg/main.cpp
+  pitseg/cmd_bench.cpp
   pitseg/cmd_echo.cpp
   pitseg/cmd_eval.cpp
   pitseg/cmd_fallback.cpp
@@ -37,5 +52,5 @@ add_executable(pitseg
   pitseg/cmd_run.cpp
   pitseg/cmd_sim.cpp
   pitseg/cmd_view.cpp)
-target_link_libraries(pitseg PRIVATE pitseg::pitseg_tools pitseg::pitseg_sim CLI11::CLI11)
+target_link_libraries(pitseg PRIVATE pitseg::pitseg_tools pitseg::pitseg_bench pitseg::pitseg_sim CLI11::CLI11)
 pitseg_target_warnings(pitseg)

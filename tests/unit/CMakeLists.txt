@@ -90,3 +90,11 @@ pitseg_test(pitseg_unit_sim
   DEPS pitseg::pitseg_sim
   LABELS unit)
 target_compile_definitions(pitseg_unit_sim PRIVATE PITSEG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# pitseg bench: fault injectors, /proc parsing and report arithmetic as pure functions.
+if(TARGET pitseg_bench)
+  pitseg_test(pitseg_unit_bench
+    SOURCES bench_faults_test.cpp
+    DEPS pitseg::pitseg_bench
+    LABELS unit)
+endif()

@@ -16,5 +16,6 @@ void add_eval_command(CLI::App& app);
 void add_view_command(CLI::App& app);
 void add_echo_command(CLI::App& app);
 void add_sim_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 
 }  // namespace pitseg::tools

@@ -9,7 +9,7 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "pitseg - lidar ground segmentation for open-pit mines (RS-LiDAR-M1 + CGI-610).\n"
-      "Offline tool: inspect recordings, simulate a mine, build maps, replay, evaluate, render."};
+      "Offline tool: inspect recordings, simulate a mine, build maps, replay, evaluate, render, bench."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "pitseg 0.1.0");
   pitseg::tools::add_lidar_command(app);
@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   pitseg::tools::add_eval_command(app);
   pitseg::tools::add_view_command(app);
   pitseg::tools::add_echo_command(app);
+  pitseg::tools::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

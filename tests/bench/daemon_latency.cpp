@@ -18,7 +18,7 @@
 #include "pitseg/daemon/latency_histogram.hpp"
 #include "pitseg/daemon/pipeline.hpp"
 #include "pitseg/drivers/publish/shm_reader.hpp"
-#include "support/bench_feeder.hpp"
+#include "bench/feeder.hpp"
 
 int main(int argc, char** argv) {
   using namespace pitseg;
@@ -41,16 +41,16 @@ int main(int argc, char** argv) {
       c.realtime.nav.priority = 47;
     }
   }
-  test::Pty pty;
+  bench::Pty pty;
   c.mode = config::DaemonMode::kBench;
   c.rig = (rec / "rig.yaml").string();
   c.lidar.bind_address = "127.0.0.1";
-  c.lidar.msop_port = test::free_udp_port();
-  c.lidar.difop_port = test::free_udp_port();
+  c.lidar.msop_port = bench::free_udp_port();
+  c.lidar.difop_port = bench::free_udp_port();
   c.nav.source = config::NavSource::kSerial;
-  c.nav.device = pty.slave_path;
+  c.nav.device = pty.slave_path();
   c.output.shm.name = "/pitseg_bench_" + std::to_string(getpid());
-  c.output.udp.port = test::free_udp_port();
+  c.output.udp.port = bench::free_udp_port();
 
   daemon::Pipeline p(c);
   std::printf("%s\n", p.describe().c_str());
@@ -72,13 +72,13 @@ int main(int argc, char** argv) {
   });
   p.start();
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  test::FeedConfig feed;
+  bench::FeedConfig feed;
   feed.recording = rec;
   feed.msop_port = c.lidar.msop_port;
   feed.difop_port = c.lidar.difop_port;
   feed.pty = &pty;
   feed.speed = speed;
-  const test::FeedResult fed = test::feed_recording(feed);
+  const bench::FeedResult fed = bench::feed_recording(feed);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   p.request_stop();
   p.join();

@@ -36,11 +36,22 @@ endif()
 
 # pitsegd's pipeline in-process on loopback (replay, bench over UDP + pty / cannelloni); the
 # threaded test ThreadSanitizer runs.
-if(TARGET pitseg_daemon)
+# The HIL feeder (tools/bench) plays the network inputs.
+if(TARGET pitseg_daemon AND TARGET pitseg_bench)
   pitseg_test(pitseg_integration_daemon
     SOURCES daemon_pipeline_test.cpp ${PITSEG_TESTS_DIR}/unit/alloc_counter.cpp
-    DEPS pitseg::pitseg_daemon
+    DEPS pitseg::pitseg_daemon pitseg::pitseg_bench
     LABELS integration threads)
+endif()
+
+# pitseg bench against a spawned pitsegd, with faults: the report's counts add up.
+if(TARGET pitsegd AND TARGET pitseg_bench)
+  pitseg_test(pitseg_integration_bench
+    SOURCES bench_run_test.cpp
+    DEPS pitseg::pitseg_bench
+    LABELS integration threads)
+  target_compile_definitions(pitseg_integration_bench PRIVATE PITSEG_DAEMON_PATH="$<TARGET_FILE:pitsegd>")
+  add_dependencies(pitseg_integration_bench pitsegd)
 endif()
 
 # pitseg sim end to end: recordings decoded by our own drivers, truth checks, determinism.

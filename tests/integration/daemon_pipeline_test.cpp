@@ -17,7 +17,7 @@
 #include "pitseg/daemon/pipeline.hpp"
 #include "pitseg/drivers/publish/shm_reader.hpp"
 #include "pitseg/drivers/publish/udp_labels.hpp"
-#include "support/bench_feeder.hpp"
+#include "bench/feeder.hpp"
 #include "support/daemon_recording.hpp"
 #include "support/offline_reference.hpp"
 #include "support/temp_dir.hpp"
@@ -218,28 +218,28 @@ TEST_P(DaemonBench, NetworkInputsGiveTheReplayLabels) {
   config::DaemonConfig c = base_config(dir / "rec", shm, port);
   c.mode = config::DaemonMode::kBench;
   c.lidar.bind_address = "127.0.0.1";
-  c.lidar.msop_port = test::free_udp_port();
-  c.lidar.difop_port = test::free_udp_port();
-  std::unique_ptr<test::Pty> pty;
-  test::FeedConfig feed;
+  c.lidar.msop_port = bench::free_udp_port();
+  c.lidar.difop_port = bench::free_udp_port();
+  std::unique_ptr<bench::Pty> pty;
+  bench::FeedConfig feed;
   feed.recording = dir / "rec";
   feed.msop_port = c.lidar.msop_port;
   feed.difop_port = c.lidar.difop_port;
   if (bc.can) {
     c.nav.source = config::NavSource::kCannelloni;
     c.nav.cannelloni_bind = "127.0.0.1";
-    c.nav.cannelloni_port = test::free_udp_port();
+    c.nav.cannelloni_port = bench::free_udp_port();
     feed.cannelloni_port = c.nav.cannelloni_port;
   } else {
-    pty = std::make_unique<test::Pty>();
+    pty = std::make_unique<bench::Pty>();
     c.nav.source = config::NavSource::kSerial;
-    c.nav.device = pty->slave_path;
+    c.nav.device = pty->slave_path();
     feed.pty = pty.get();
   }
   Pipeline p(c);
   p.start();
   std::this_thread::sleep_for(100ms);
-  const test::FeedResult fed = test::feed_recording(feed);
+  const bench::FeedResult fed = bench::feed_recording(feed);
   std::this_thread::sleep_for(500ms);  // the last frame through the core
   p.request_stop();
   p.join();
@@ -267,13 +267,13 @@ TEST(DaemonPipeline, DegradedStatesShowInEveryOutput) {
     const std::string shm = shm_name("silent");
     std::uint16_t port = 0;
     auto consumers = std::make_unique<Consumers>(shm, port);
-    test::Pty pty;
+    bench::Pty pty;
     config::DaemonConfig c = base_config(dir / "rec", shm, port);
     c.mode = config::DaemonMode::kBench;
     c.lidar.bind_address = "127.0.0.1";
-    c.lidar.msop_port = test::free_udp_port();
-    c.lidar.difop_port = test::free_udp_port();
-    c.nav.device = pty.slave_path;
+    c.lidar.msop_port = bench::free_udp_port();
+    c.lidar.difop_port = bench::free_udp_port();
+    c.nav.device = pty.slave_path();
     c.core.sensor_silent_ms = 200;
     c.core.nav_silent_ms = 200;
     Pipeline p(c);
@@ -326,7 +326,7 @@ TEST(DaemonPipeline, SteadyStateAllocatesNothingPerFrame) {
   spec.frames = 20;
   spec.nav_lead_s = 0.2;
   (void)test::write_recording(dir / "rec", spec);
-  config::DaemonConfig c = base_config(dir / "rec", shm_name("alloc"), test::free_udp_port());
+  config::DaemonConfig c = base_config(dir / "rec", shm_name("alloc"), bench::free_udp_port());
   c.mode = config::DaemonMode::kReplay;
   c.replay.speed = 2.0;
   c.lidar.pcap = (dir / "rec" / "lidar.pcap").string();
@@ -361,7 +361,7 @@ TEST(DaemonPipeline, StopIsPromptEvenWhilePacing) {
   test::RecordingSpec spec;
   spec.frames = 5;
   (void)test::write_recording(dir / "rec", spec);
-  config::DaemonConfig c = base_config(dir / "rec", shm_name("stop"), test::free_udp_port());
+  config::DaemonConfig c = base_config(dir / "rec", shm_name("stop"), bench::free_udp_port());
   c.mode = config::DaemonMode::kReplay;
   c.replay.speed = 0.05;  // a packet every few ms, nav samples a second apart
   c.lidar.pcap = (dir / "rec" / "lidar.pcap").string();

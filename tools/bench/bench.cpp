@@ -540,7 +540,7 @@ BenchReport run_bench(const BenchOptions& o) {
     if (wall > 0.5) rep.cpu_percent = 100.0 * (rep.proc_end.cpu_s - rep.proc_start.cpu_s) / wall;
   }
   rep.wall_s = static_cast<double>(end_mono - play_start_mono) * 1e-9;
-  const double horizon = rep.feed.played_s + o.settle_s;
+  const double horizon = rep.feed.played_s;  // after the last packet SENSOR_SILENT is expected, not a fault
   for (std::size_t i = 0; i < o.faults.size(); ++i) {
     const FaultSpec& f = o.faults[i];
     if (o.attach && f.kind == FaultKind::kTileMissing) continue;

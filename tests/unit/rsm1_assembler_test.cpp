@@ -104,6 +104,22 @@ TEST_F(Assembler, DuplicatesAreDroppedAndCounted) {
   EXPECT_EQ(a.stats().duplicates, 2U);
 }
 
+// Found by `pitseg bench --fault duplicate`: a duplicate of a packet from the last quarter of the
+// frame used to close the frame (a "rewind") and open a bogus one-packet frame.
+TEST_F(Assembler, DuplicatesLateInTheFrameDoNotSplitIt) {
+  frame(0, 1, 600);
+  feed(a, 0, 600);
+  feed(a, 0, 550);
+  frame(0, 601, 630);
+  frame(1);
+  ASSERT_EQ(sink.delivered.size(), 2U);
+  EXPECT_EQ(sink.delivered[0].meta.packets_duplicate, 2U);
+  EXPECT_EQ(sink.delivered[0].meta.packets_missing, 0U);
+  EXPECT_TRUE(sink.delivered[1].meta.complete);
+  EXPECT_EQ(a.stats().rewinds, 0U);
+  EXPECT_EQ(a.stats().duplicates, 2U);
+}
+
 TEST_F(Assembler, StragglerAcrossTheBoundaryIsDroppedNotAFrame) {
   frame(0, 1, 627);
   feed(a, 0, 629);

@@ -126,7 +126,9 @@ AddResult FrameAssembler::add(std::span<const std::uint8_t> payload, const MsopH
       // carries an older time than the newest packet, the next frame a newer one.
       const bool far_back = h.psn + config_.reorder_window < prev_psn_;
       const bool seen = received_[h.psn] != 0;
-      if ((far_back && t >= last_us_) || (seen && t - stamp_us_ > kFramePeriodUs * 3 / 4)) {
+      // A repeated psn late in the frame is the next frame only when it is newer than every
+      // packet so far: a duplicate of a late packet carries that packet's (older) time.
+      if ((far_back && t >= last_us_) || (seen && t > last_us_ && t - stamp_us_ > kFramePeriodUs * 3 / 4)) {
         ++stats_.rewinds;
         close_frame();
       } else if (seen) {

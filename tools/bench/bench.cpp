@@ -267,6 +267,18 @@ FaultResult analyse_fault(const FaultSpec& spec, double grace_end_s, const std::
       if (r.published_in_window == 0) why.push_back("nothing published during the fault");
       need_recovery();
       break;
+    default: break;
+  }
+  // A packet fault costs packets, not frames: no more than 5 % (+ 2 for the status sampling)
+  // frames beyond those sent may appear.
+  if (spec.kind == FaultKind::kLoss || spec.kind == FaultKind::kReorder || spec.kind == FaultKind::kDuplicate ||
+      spec.kind == FaultKind::kCorrupt) {
+    if (static_cast<double>(r.received) > 1.05 * static_cast<double>(r.frames_sent) + 2.0) {
+      why.push_back(std::to_string(r.received) + " frames received for " + std::to_string(r.frames_sent) +
+                    " sent (packets split frames)");
+    }
+  }
+  switch (spec.kind) {
     case FaultKind::kLidarSilent:
       if ((r.status_flags & PITSEG_FLAG_SENSOR_SILENT) == 0) why.push_back("SENSOR_SILENT never shown");
       need_recovery();
@@ -307,6 +319,7 @@ FaultResult analyse_fault(const FaultSpec& spec, double grace_end_s, const std::
     case FaultKind::kTileMissing:
       if ((seen & (PITSEG_FLAG_MAP_ERROR | PITSEG_FLAG_NO_MAP)) == 0) why.push_back("neither MAP_ERROR nor NO_MAP shown");
       break;
+    default: break;
   }
   for (const std::string& s : why) r.why += (r.why.empty() ? "" : "; ") + s;
   r.pass = why.empty();

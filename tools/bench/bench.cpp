@@ -727,7 +727,8 @@ void print_report(std::FILE* out, const BenchReport& r) {
   std::fprintf(out, "  health   %s; max heartbeat gap %.2f s; stale reads %llu; %s\n", r.alive ? "alive throughout" : "DIED",
                r.max_status_gap_s, u(r.stale_reads), r.exit_text.empty() ? "attached" : ("stopped: " + r.exit_text).c_str());
   if (r.truth_frames > 0) {
-    std::fprintf(out, "  truth    %llu of %llu frames scored: inside the road R_TP %.4f R_FP %.4f; all points R_TP %.4f R_FP %.4f\n",
+    std::fprintf(out, "  truth    %llu frames scored (the truth has %llu, every pass): inside the road R_TP %.4f R_FP %.4f; "
+                      "all points R_TP %.4f R_FP %.4f\n",
                  u(r.scored_frames), u(r.truth_frames), r.roi.r_tp(), r.roi.r_fp(), r.all.r_tp(), r.all.r_fp());
   }
   if (!r.faults.empty()) {

@@ -9,7 +9,7 @@ pitseg_relax_test_warnings(pitseg_test_recording)
 if(TARGET pitsegd AND TARGET pitseg)
   pitseg_test(pitseg_e2e_daemon
     SOURCES daemon_e2e_test.cpp
-    DEPS pitseg::pitseg_tools pitseg::pitseg_drivers
+    DEPS pitseg::pitseg_tools pitseg::pitseg_bench pitseg::pitseg_drivers
     LABELS e2e)
   target_compile_definitions(pitseg_e2e_daemon PRIVATE
     PITSEG_DAEMON_PATH="$<TARGET_FILE:pitsegd>" PITSEG_TOOL_PATH="$<TARGET_FILE:pitseg>"

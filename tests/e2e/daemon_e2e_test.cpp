@@ -23,7 +23,7 @@
 #include "common/label_io.hpp"
 #include "pitseg/drivers/publish/shm_reader.hpp"
 #include "pitseg/drivers/publish/udp_labels.hpp"
-#include "support/bench_feeder.hpp"
+#include "bench/feeder.hpp"
 #include "support/daemon_recording.hpp"
 #include "support/temp_dir.hpp"
 
@@ -220,7 +220,7 @@ TEST(DaemonE2E, SigtermAndSigintStopCleanly) {
   for (const int sig : {SIGTERM, SIGTERM, SIGTERM, SIGINT}) {
     Child d({kDaemon, "--replay", (dir / "rec").string(), "--set", "replay.loop=true", "--set",
              "replay.exit_at_end=false", "--set", "output.shm.name=" + shm_name("stop"), "--set",
-             "output.udp.port=" + std::to_string(test::free_udp_port())},
+             "output.udp.port=" + std::to_string(bench::free_udp_port())},
             dir / "out.txt", dir / "err.txt");
     ASSERT_TRUE(wait_for_text(dir / "err.txt", "first frame published", 10s)) << slurp(dir / "err.txt");
     std::this_thread::sleep_for(300ms);

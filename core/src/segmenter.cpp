@@ -48,6 +48,7 @@ struct Segmenter::Impl {
     lz.resize(kMaxPointsPerFrame);
     fb_labels.resize(kMaxPointsPerFrame);
     low_idx.reserve(kMaxPointsPerFrame);
+    pending_updates.reserve(kMaxPointsPerFrame);
     uncovered_idx.reserve(kMaxPointsPerFrame);
     valid_idx.reserve(kMaxPointsPerFrame);
     ground_cand.reserve(kMaxPointsPerFrame);
@@ -66,6 +67,12 @@ struct Segmenter::Impl {
   std::vector<std::uint8_t> fb_labels;
   std::vector<std::uint32_t> uncovered_idx;
   std::vector<std::uint32_t> low_idx;  // ground points above obstacle_k·σ: candidates for completion
+  struct PendingUpdate {
+    MapTile* tile;
+    std::uint32_t index;
+    float d;  // the point's height above the cell's ground
+  };
+  std::vector<PendingUpdate> pending_updates;  // online map updates, applied after the frame's obstacles are known
 
   /// Runs the map-free segmenter on the frame: points levelled with the nav's roll and pitch
   /// when known (else the vehicle frame is taken as level), origin at the sensor.
@@ -119,6 +126,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   s.valid_idx.clear();
   s.uncovered_idx.clear();
   s.low_idx.clear();
+  s.pending_updates.clear();
   for (std::size_t i = 0; i < n; ++i) {
     labels[i] = 0;
     if (f.valid[i] != 0 && std::abs(f.x[i]) < kMaxPointCoordinate &&
@@ -300,13 +308,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       }
       if (ground && update && std::abs(d) <= bg.update_gate * sigma &&
           c.tile->update_stamp[c.index] != s.frame_counter) {
-        // Eq. 11 as a running mean and variance, once per cell per frame.
-        const float p = bg.update_rate;
+        // Once per cell per frame; applied below, after the frame's obstacles are known.
         c.tile->update_stamp[c.index] = s.frame_counter;
-        c.tile->ground_z[c.index] += p * d;
-        float& v = c.tile->ground_var[c.index];
-        v = std::min((1.0F - p) * v + p * d * d, bg.max_variance);
-        ++rep.cells_updated;
+        s.pending_updates.push_back({c.tile, c.index, d});
       }
     } else if (c.cell_class() == CellClass::kNonGround) {
       cls = static_cast<std::uint8_t>(LabelClass::kNonGround);
@@ -335,9 +339,26 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       }
     }
     if (!near_obstacle) continue;
+    {
+      // The point is part of an obstacle: its cell is not background this frame.
+      const CellRef own = s.map->cell(s.mx[i], s.my[i]);
+      if (own.loaded()) own.tile->obstacle_stamp[own.index] = s.frame_counter;
+    }
     labels[i] = static_cast<std::uint8_t>(static_cast<std::uint8_t>(LabelClass::kNonGround) | (labels[i] & kLabelRoiBit));
     --rep.ground;
     ++rep.nonground;
+  }
+  // Online update (paper Eq. 11) as a running mean and variance, only in cells that held no
+  // obstacle point this frame: the low ground-labelled points at the foot of a parked truck or a
+  // rock would otherwise lift the map's ground under it pass after pass, and with it the
+  // threshold, until the obstacle's lower part reads as ground.
+  for (const Impl::PendingUpdate& u : s.pending_updates) {
+    if (u.tile->obstacle_stamp[u.index] == s.frame_counter) continue;
+    const float p = bg.update_rate;
+    u.tile->ground_z[u.index] += p * u.d;
+    float& v = u.tile->ground_var[u.index];
+    v = std::min((1.0F - p) * v + p * u.d * u.d, bg.max_variance);
+    ++rep.cells_updated;
   }
   const std::int64_t t5 = s.now();
   rep.times.background = t5 - t4;

@@ -221,3 +221,31 @@ TEST(Segmenter, GarbageCoordinatesAreInvalidPoints) {
 
 }  // namespace
 }  // namespace pitseg::core
+
+namespace pitseg::core {
+namespace {
+
+// The online map update (paper Eq. 11) over many passes of the same scene with static obstacles
+// (a parked truck, rocks): the ground under them must not creep up. The low points at an
+// obstacle's foot are labelled ground; if their cells were updated, the map's ground and with it
+// the threshold would rise pass after pass until the obstacle's lower part read as ground.
+TEST(Segmenter, OnlineUpdateDoesNotLiftTheGroundUnderStaticObstacles) {
+  Scene sc;
+  PriorMap map(sc.meta, sc.store, all_tiles());
+  Segmenter seg(SegmenterConfig{}, sc.rig, &map);
+  const PoseBuffer nav = sc.nav(sc.true_vehicle);
+  std::size_t updated = 0;
+  FrameReport r = seg.segment(sc.frame.view(), nav, sc.labels);
+  const auto first = sc.score(false);
+  for (int pass = 1; pass < 200; ++pass) {
+    r = seg.segment(sc.frame.view(), nav, sc.labels);
+    updated += r.cells_updated;
+  }
+  const auto last = sc.score(false);
+  EXPECT_GT(updated, 1000U) << "the update must be running for this test to mean anything";
+  EXPECT_LE(last.rfp, first.rfp + 0.002) << "R_FP after 1 pass " << first.rfp << ", after 200 " << last.rfp;
+  EXPECT_GE(last.rtp, first.rtp - 0.002);
+}
+
+}  // namespace
+}  // namespace pitseg::core

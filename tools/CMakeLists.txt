@@ -27,15 +27,23 @@ target_compile_options(pitseg_tools PRIVATE -Wno-double-promotion)
 target_include_directories(pitseg_tools SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # pitseg bench: the HIL bench's feeder, fault injectors, consumer and report (docs/bench.md).
+# The feeder and the fault injectors need the drivers only: the daemon's threaded tests use them
+# (also under TSan) without the tools' map builder, PCL and OpenCV.
+add_library(pitseg_bench_feed STATIC
+  bench/faults.cpp
+  bench/feeder.cpp)
+add_library(pitseg::pitseg_bench_feed ALIAS pitseg_bench_feed)
+target_link_libraries(pitseg_bench_feed PUBLIC pitseg::pitseg_drivers)
+target_include_directories(pitseg_bench_feed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+pitseg_target_warnings(pitseg_bench_feed)
+
 add_library(pitseg_bench STATIC
   bench/bench.cpp
   bench/daemon_process.cpp
-  bench/faults.cpp
-  bench/feeder.cpp
   bench/latency_png.cpp
   bench/monitor.cpp)
 add_library(pitseg::pitseg_bench ALIAS pitseg_bench)
-target_link_libraries(pitseg_bench PUBLIC pitseg::pitseg_tools pitseg::pitseg_drivers
+target_link_libraries(pitseg_bench PUBLIC pitseg::pitseg_bench_feed pitseg::pitseg_tools pitseg::pitseg_drivers
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(pitseg_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 pitseg_target_warnings(pitseg_bench)

@@ -160,6 +160,9 @@ void LidarInput::run() {
     }
     const std::uint64_t nb = receiver_->assembler_stats().frames_no_buffer;
     if (nb != no_buffer_seen) {
+      // A frame the assembler had no buffer for arrived and was lost: received and dropped, so
+      // that received = published + skipped + dropped holds under overload too.
+      s_.counters.add(Ctr::kFramesReceived, nb - no_buffer_seen);
       s_.counters.add(Ctr::kFramesDropped, nb - no_buffer_seen);
       no_buffer_seen = nb;
     }
@@ -167,7 +170,10 @@ void LidarInput::run() {
   if (!s_.stop.load()) receiver_->flush();
   mirror_stats();
   const std::uint64_t nb = receiver_->assembler_stats().frames_no_buffer;
-  if (nb != no_buffer_seen) s_.counters.add(Ctr::kFramesDropped, nb - no_buffer_seen);
+  if (nb != no_buffer_seen) {
+    s_.counters.add(Ctr::kFramesReceived, nb - no_buffer_seen);
+    s_.counters.add(Ctr::kFramesDropped, nb - no_buffer_seen);
+  }
   s_.lidar_ended.store(true);
   s_.core_wake.set();
 }

@@ -27,9 +27,9 @@ target_compile_definitions(pitseg_bench_core_fallback PRIVATE PITSEG_TEST_DATA_D
 
 # pitsegd's latency budget (last packet -> labels published), measured over loopback as the HIL
 # bench plays a recording; reported, not asserted.
-if(TARGET pitseg_daemon AND TARGET pitseg_bench)
+if(TARGET pitseg_daemon AND TARGET pitseg_bench_feed)
   add_executable(pitseg_bench_daemon_latency daemon_latency.cpp)
-  target_link_libraries(pitseg_bench_daemon_latency PRIVATE pitseg::pitseg_daemon pitseg::pitseg_bench)
+  target_link_libraries(pitseg_bench_daemon_latency PRIVATE pitseg::pitseg_daemon pitseg::pitseg_bench_feed)
   target_include_directories(pitseg_bench_daemon_latency PRIVATE ${PITSEG_TESTS_DIR})
   pitseg_target_warnings(pitseg_bench_daemon_latency)
   pitseg_relax_test_warnings(pitseg_bench_daemon_latency)

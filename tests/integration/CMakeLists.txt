@@ -37,10 +37,10 @@ endif()
 # pitsegd's pipeline in-process on loopback (replay, bench over UDP + pty / cannelloni); the
 # threaded test ThreadSanitizer runs.
 # The HIL feeder (tools/bench) plays the network inputs.
-if(TARGET pitseg_daemon AND TARGET pitseg_bench)
+if(TARGET pitseg_daemon AND TARGET pitseg_bench_feed)
   pitseg_test(pitseg_integration_daemon
     SOURCES daemon_pipeline_test.cpp ${PITSEG_TESTS_DIR}/unit/alloc_counter.cpp
-    DEPS pitseg::pitseg_daemon pitseg::pitseg_bench
+    DEPS pitseg::pitseg_daemon pitseg::pitseg_bench_feed
     LABELS integration threads)
 endif()
 

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <ostream>
 #include <thread>
 
 #include "pitseg/daemon/clock.hpp"
@@ -200,6 +201,9 @@ struct BenchCase {
   const char* name;
   bool can;
 };
+// A stable printed value: CTest's test names include it (gtest's default prints the raw bytes,
+// pointer included, so the names changed with every build).
+[[maybe_unused]] void PrintTo(const BenchCase& c, std::ostream* os) { *os << c.name; }
 
 class DaemonBench : public ::testing::TestWithParam<BenchCase> {};
 

@@ -58,7 +58,7 @@ typedef struct pitseg_status {
   int64_t update_real_ns;        /*   8 CLOCK_REALTIME when written, ns since the Unix epoch */
   uint32_t flags;                /*  16 PITSEG_FLAG_* active now */
   uint32_t mode;                 /*  20 PITSEG_MODE_* */
-  uint64_t frames_received;      /*  24 frames the assembler delivered */
+  uint64_t frames_received;      /*  24 frames that arrived (delivered, or lost for want of a buffer) */
   uint64_t frames_published;     /*  32 frames segmented and handed to the outputs */
   uint64_t frames_skipped;       /*  40 older complete frames the core passed over (newest wins) */
   uint64_t frames_dropped;       /*  48 frames lost for want of a free buffer (pool empty) */

@@ -98,7 +98,7 @@ TEST(Pose, RotationConventionPhysics) {
   EXPECT_NEAR(g_body.y(), -0.0269, 5e-4);
 }
 
-TEST(Pose, LogOneIsALoopEndingAbout36MetresFromItsStart) {
+TEST(Pose, LogOneIsALoopClosingWithinAbout3Point6Metres) {
   const auto samples = decode_log(test::kLog1);
   core::Rig rig = spec_rig();
   PoseConverter conv(rig);

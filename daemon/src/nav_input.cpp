@@ -37,19 +37,6 @@ cgi::CanConfig can_config(const config::NavInputConfig& n, const core::Rig& rig)
   return c;
 }
 
-// Most of the first lines parse as candump frames: a candump log (as `pitseg run` decides).
-bool looks_like_candump(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open navigation capture");
-  std::string line;
-  int frames = 0, dollars = 0;
-  for (int i = 0; i < 50 && std::getline(in, line); ++i) {
-    can::CanFrame f;
-    if (can::parse_candump_line(line, f) == can::CandumpLine::kFrame) ++frames;
-    if (line.find('$') != std::string::npos) ++dollars;
-  }
-  return frames > 0 && frames >= dollars;
-}
 
 }  // namespace
 
@@ -99,7 +86,7 @@ void NavInput::open_source() {
       break;
     }
     case NavSource::kCapture: {
-      candump_ = n.capture_format == "candump" || (n.capture_format == "auto" && looks_like_candump(n.capture));
+      candump_ = n.capture_format == "candump" || (n.capture_format == "auto" && can::looks_like_candump_log(n.capture));
       if (candump_) {
         can::CandumpSourceConfig c;
         c.path = n.capture;

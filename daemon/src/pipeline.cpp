@@ -14,36 +14,14 @@
 #include "pitseg/daemon/clock.hpp"
 #include "pitseg/daemon/realtime.hpp"
 #include "pitseg/drivers/net/pcap_source.hpp"
+#include "pitseg/drivers/publish/flag_names.hpp"
 #include "pitseg/drivers/rsm1/msop.hpp"
 #include "publisher.hpp"
 #include "shared.hpp"
 
 namespace pitseg::daemon {
 
-std::string format_flags(std::uint32_t flags) {
-  static constexpr std::pair<std::uint32_t, const char*> kNames[] = {
-      {PITSEG_FLAG_NO_NAV, "NO_NAV"},
-      {PITSEG_FLAG_NO_RTK, "NO_RTK"},
-      {PITSEG_FLAG_NO_MAP, "NO_MAP"},
-      {PITSEG_FLAG_REGISTRATION_FAILED, "REGISTRATION_FAILED"},
-      {PITSEG_FLAG_SENSOR_SILENT, "SENSOR_SILENT"},
-      {PITSEG_FLAG_FALLBACK, "FALLBACK"},
-      {PITSEG_FLAG_LOW_COVERAGE, "LOW_COVERAGE"},
-      {PITSEG_FLAG_FRAME_INCOMPLETE, "FRAME_INCOMPLETE"},
-      {PITSEG_FLAG_NAV_LATE, "NAV_LATE"},
-      {PITSEG_FLAG_MAP_ERROR, "MAP_ERROR"},
-      {PITSEG_FLAG_DEADLINE_MISS, "DEADLINE_MISS"},
-      {PITSEG_FLAG_FRAMES_LOST, "FRAMES_LOST"},
-      {PITSEG_FLAG_NAV_SILENT, "NAV_SILENT"},
-      {PITSEG_FLAG_INPUT_ENDED, "INPUT_ENDED"},
-      {PITSEG_FLAG_STOPPING, "STOPPING"},
-  };
-  std::string s;
-  for (const auto& [bit, name] : kNames) {
-    if ((flags & bit) != 0) s += (s.empty() ? "" : ",") + std::string(name);
-  }
-  return s;
-}
+std::string format_flags(std::uint32_t flags) { return drivers::publish::flag_names(flags); }
 
 std::string format_status_line(const pitseg_status& st) {
   static constexpr const char* kFix[] = {"none", "dead-reckoning", "single", "dgps", "rtk-float", "rtk-fixed"};

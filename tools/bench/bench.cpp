@@ -16,6 +16,7 @@
 #include "common/progress.hpp"
 #include "common/recording.hpp"
 #include "pitseg/config/map_files.hpp"
+#include "pitseg/drivers/publish/flag_names.hpp"
 
 namespace pitseg::bench {
 namespace {
@@ -119,30 +120,7 @@ LatencyStats latency_stats(std::vector<double> ms) {
   return s;
 }
 
-std::string flag_words(std::uint32_t f) {
-  static constexpr std::pair<std::uint32_t, const char*> kNames[] = {
-      {PITSEG_FLAG_NO_NAV, "NO_NAV"},
-      {PITSEG_FLAG_NO_RTK, "NO_RTK"},
-      {PITSEG_FLAG_NO_MAP, "NO_MAP"},
-      {PITSEG_FLAG_REGISTRATION_FAILED, "REGISTRATION_FAILED"},
-      {PITSEG_FLAG_SENSOR_SILENT, "SENSOR_SILENT"},
-      {PITSEG_FLAG_FALLBACK, "FALLBACK"},
-      {PITSEG_FLAG_LOW_COVERAGE, "LOW_COVERAGE"},
-      {PITSEG_FLAG_FRAME_INCOMPLETE, "FRAME_INCOMPLETE"},
-      {PITSEG_FLAG_NAV_LATE, "NAV_LATE"},
-      {PITSEG_FLAG_MAP_ERROR, "MAP_ERROR"},
-      {PITSEG_FLAG_DEADLINE_MISS, "DEADLINE_MISS"},
-      {PITSEG_FLAG_FRAMES_LOST, "FRAMES_LOST"},
-      {PITSEG_FLAG_NAV_SILENT, "NAV_SILENT"},
-      {PITSEG_FLAG_INPUT_ENDED, "INPUT_ENDED"},
-      {PITSEG_FLAG_STOPPING, "STOPPING"},
-  };
-  std::string s;
-  for (const auto& [bit, name] : kNames) {
-    if ((f & bit) != 0) s += (s.empty() ? "" : ",") + std::string(name);
-  }
-  return s.empty() ? "-" : s;
-}
+std::string flag_words(std::uint32_t f) { return drivers::publish::flag_names(f, "-"); }
 
 FaultResult analyse_fault(const FaultSpec& spec, double grace_end_s, const std::vector<SeenFrame>& frames,
                           const std::vector<StatusSample>& statuses, const std::vector<SentFrame>& sent,

@@ -15,16 +15,7 @@ namespace cgi = drivers::cgi610;
 namespace can = drivers::can;
 
 NavFormat detect_nav_format(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open navigation capture");
-  std::string line;
-  int frames = 0, dollars = 0;
-  for (int i = 0; i < 50 && std::getline(in, line); ++i) {
-    can::CanFrame f;
-    if (can::parse_candump_line(line, f) == can::CandumpLine::kFrame) ++frames;
-    if (line.find('$') != std::string::npos) ++dollars;
-  }
-  return frames > 0 && frames >= dollars ? NavFormat::kCandump : NavFormat::kSerial;
+  return can::looks_like_candump_log(path) ? NavFormat::kCandump : NavFormat::kSerial;
 }
 
 namespace {

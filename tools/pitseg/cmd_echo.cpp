@@ -15,6 +15,7 @@
 #include "common/label_io.hpp"
 #include "pitseg/commands.hpp"
 #include "pitseg/core/labels.hpp"
+#include "pitseg/drivers/publish/flag_names.hpp"
 #include "pitseg/drivers/publish/shm_reader.hpp"
 #include "pitseg/drivers/publish/udp_labels.hpp"
 
@@ -42,23 +43,7 @@ std::int64_t real_ns() {
   return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
 }
 
-std::string flag_words(std::uint32_t f) {
-  static constexpr std::pair<std::uint32_t, const char*> kNames[] = {
-      {PITSEG_FLAG_NO_NAV, "NO_NAV"},         {PITSEG_FLAG_NO_RTK, "NO_RTK"},
-      {PITSEG_FLAG_NO_MAP, "NO_MAP"},         {PITSEG_FLAG_REGISTRATION_FAILED, "REGISTRATION_FAILED"},
-      {PITSEG_FLAG_SENSOR_SILENT, "SENSOR_SILENT"}, {PITSEG_FLAG_FALLBACK, "FALLBACK"},
-      {PITSEG_FLAG_LOW_COVERAGE, "LOW_COVERAGE"},   {PITSEG_FLAG_FRAME_INCOMPLETE, "FRAME_INCOMPLETE"},
-      {PITSEG_FLAG_NAV_LATE, "NAV_LATE"},     {PITSEG_FLAG_MAP_ERROR, "MAP_ERROR"},
-      {PITSEG_FLAG_DEADLINE_MISS, "DEADLINE_MISS"}, {PITSEG_FLAG_FRAMES_LOST, "FRAMES_LOST"},
-      {PITSEG_FLAG_NAV_SILENT, "NAV_SILENT"}, {PITSEG_FLAG_INPUT_ENDED, "INPUT_ENDED"},
-      {PITSEG_FLAG_STOPPING, "STOPPING"},
-  };
-  std::string s;
-  for (const auto& [bit, name] : kNames) {
-    if ((f & bit) != 0) s += (s.empty() ? "" : ",") + std::string(name);
-  }
-  return s.empty() ? "ok" : s;
-}
+std::string flag_words(std::uint32_t f) { return drivers::publish::flag_names(f, "ok"); }
 
 double percentile(std::vector<double>& v, double p) {
   if (v.empty()) return 0.0;

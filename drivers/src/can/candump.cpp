@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 namespace pitseg::drivers::can {
@@ -298,6 +299,19 @@ ReadStatus CandumpFileSource::next(CanFrame& out, std::chrono::milliseconds /*ti
     return ReadStatus::kError;
   }
   return ReadStatus::kEnd;
+}
+
+bool looks_like_candump_log(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open navigation capture");
+  std::string line;
+  int frames = 0, dollars = 0;
+  for (int i = 0; i < 50 && std::getline(in, line); ++i) {
+    CanFrame f;
+    if (parse_candump_line(line, f) == CandumpLine::kFrame) ++frames;
+    if (line.find('$') != std::string::npos) ++dollars;
+  }
+  return frames > 0 && frames >= dollars;
 }
 
 }  // namespace pitseg::drivers::can

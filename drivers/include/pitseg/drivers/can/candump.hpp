@@ -30,6 +30,11 @@ enum class CandumpLine : std::uint8_t {
 /// CAN FD. Trailing tokens (the ` R`/` T` direction) are ignored. Allocates: no. Thread-safe.
 [[nodiscard]] CandumpLine parse_candump_line(std::string_view line, CanFrame& out) noexcept;
 
+/// Whether the file at path is a candump log rather than raw serial bytes: most of its first 50
+/// lines parse as candump frames (at least as many as hold a '$'). Throws std::runtime_error
+/// naming the file when it cannot be opened.
+[[nodiscard]] bool looks_like_candump_log(const std::string& path);
+
 /// One line in candump -l format without the newline, e.g.
 /// `(1716022857.450000) vcan0 320#0A093AB1D5200000`. ifname "" uses the frame's name, or "can0".
 /// nanoseconds = true writes 9 fraction digits (newer can-utils -N); the default 6 is what

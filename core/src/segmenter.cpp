@@ -99,12 +99,24 @@ struct Segmenter::Impl {
   std::vector<BoundaryPoint> boundary;
   std::uint32_t frame_counter = 0;
   bool roi_valid = false;
+  bool have_pivot = false;  // a frame had a pose: prefetch_map() centres on it
+  double pivot_x = 0, pivot_y = 0;
 };
 
 Segmenter::Segmenter(const SegmenterConfig& config, const Rig& rig, PriorMap* map, ClockFn clock)
     : config_(config), impl_(std::make_unique<Impl>(config, rig, map, clock)) {}
 
 Segmenter::~Segmenter() = default;
+
+MapUpdate Segmenter::prefetch_map() {
+  if (impl_->map == nullptr || !impl_->have_pivot) return {};
+  return impl_->map->update(impl_->pivot_x, impl_->pivot_y, config_.map_prefetch_tiles);
+}
+
+MapUpdate Segmenter::prefetch_map_at(double x, double y) {
+  if (impl_->map == nullptr) return {};
+  return impl_->map->load_all_near(x, y);
+}
 
 std::span<const Eigen::Vector2f> Segmenter::roi_polygon() const noexcept {
   if (!impl_->roi_valid) return {};
@@ -190,6 +202,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   const Eigen::Vector3d fwd = q.pose.linear().col(0);
   const double yaw = std::atan2(fwd.y(), fwd.x());
   rep.map_update = s.map->update(pivot.x(), pivot.y());
+  s.have_pivot = true;
+  s.pivot_x = pivot.x();
+  s.pivot_y = pivot.y();
   // Coverage from every 8th valid point (the background pass counts the exact figure).
   std::uint32_t covered = 0, probed = 0;
   for (std::size_t k = 0; k < s.valid_idx.size(); k += 8, ++probed) {

@@ -64,6 +64,11 @@ void CoreLoop::drain_nav(std::int64_t now) noexcept {
     s_.nav_fix.store(static_cast<std::uint32_t>(e.pose.fix), std::memory_order_relaxed);
     (void)poses_.push(e.pose);
   }
+  if (!map_prefetched_ && !poses_.empty()) {
+    // Start-up: every tile around the first pose before the first frame needs it.
+    map_prefetched_ = true;
+    (void)segmenter_->prefetch_map_at(poses_.oldest().position.x(), poses_.oldest().position.y());
+  }
 }
 
 void CoreLoop::take_frames() noexcept {
@@ -134,6 +139,8 @@ void CoreLoop::process(std::int64_t now) noexcept {
   if (map_ != nullptr) s_.tiles_loaded.store(static_cast<std::uint32_t>(map_->tiles_loaded()), std::memory_order_relaxed);
   (void)s_.publish.push(ri);  // sized to the result pool: never full
   s_.publisher_wake.set();
+  // Between frames, after the labels went out: the tiles the next frames will need.
+  (void)segmenter_->prefetch_map();
 }
 
 void CoreLoop::tick(std::int64_t now) noexcept {

@@ -52,6 +52,7 @@ class CoreLoop {
   std::int64_t newest_nav_utc_us_ = 0;  // newest epoch received, usable or not
   std::uint32_t frame_flags_ = 0;       // degraded states of the latest frame
   std::size_t map_errors_ = 0;
+  bool map_prefetched_ = false;         // the tiles around the first pose were loaded
   bool any_frame_ = false;
 };
 

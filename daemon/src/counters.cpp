@@ -23,6 +23,7 @@ const CounterInfo& counter_info(Ctr c) noexcept {
       {"MSOP packets with an impossible sequence number", true},
       {"duplicate MSOP packets", true},
       {"MSOP packets too late for their frame", true},
+      {"MSOP packets off their frame's timeline (corrupt sequence, time or mode)", true},
       {"lidar source errors", true},
       {"nav samples", false},
       {"nav samples without a usable pose", true},

@@ -103,6 +103,7 @@ void LidarInput::mirror_stats() noexcept {
   c.set(Ctr::kBadPsn, a.bad_psn);
   c.set(Ctr::kDuplicates, a.duplicates);
   c.set(Ctr::kLateDropped, a.late_dropped);
+  c.set(Ctr::kInconsistent, a.inconsistent);
   c.set(Ctr::kPacketsMissing, a.packets_missing);
   c.set(Ctr::kLidarSourceErrors, src.receive_errors + src.truncated + src.bad_header);
 }

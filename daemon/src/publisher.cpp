@@ -206,7 +206,7 @@ void Publisher::compose_status(std::int64_t now, bool final) noexcept {
   st.packets_missing = value(c, Ctr::kPacketsMissing);
   st.packets_rejected = value(c, Ctr::kMsopWrongLength) + value(c, Ctr::kMsopWrongMagic) + value(c, Ctr::kDifopRejected) +
                         value(c, Ctr::kOtherPort) + value(c, Ctr::kBadPsn) + value(c, Ctr::kDuplicates) +
-                        value(c, Ctr::kLateDropped);
+                        value(c, Ctr::kLateDropped) + value(c, Ctr::kInconsistent);
   st.nav_samples = value(c, Ctr::kNavSamples);
   st.nav_rejected = value(c, Ctr::kNavRejected) + value(c, Ctr::kNavRingFull);
   st.frames_fallback = value(c, Ctr::kFramesFallback);

@@ -139,7 +139,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const rsm1::AssemblerStats& a = receiver.assembler_stats();
   PITSEG_FUZZ_CHECK(a.packets == r.msop);
   PITSEG_FUZZ_CHECK(a.packets ==
-                    a.packets_kept + a.bad_psn + a.duplicates + a.late_dropped + a.packets_no_buffer);
+                    a.packets_kept + a.bad_psn + a.duplicates + a.late_dropped + a.packets_no_buffer +
+                        a.inconsistent);
   PITSEG_FUZZ_CHECK(a.frames == sink.delivered);
   PITSEG_FUZZ_CHECK(a.frames_incomplete <= a.frames);
   return 0;

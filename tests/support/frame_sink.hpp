@@ -81,14 +81,26 @@ inline std::int64_t packet_time_us(int frame, int psn, std::int64_t t0 = 1'700'0
   return t0 + frame * 100'000 + static_cast<std::int64_t>((psn - 1) * 158.7);
 }
 
-/// Feeds packets (frame, psn) into an assembler.
-inline void feed(drivers::rsm1::FrameAssembler& a, int frame, int psn,
-                 std::uint8_t wave_mode = 0x04, std::uint8_t return_seq = 0) {
-  const auto bytes = make_packet(static_cast<std::uint16_t>(psn), packet_time_us(frame, psn),
-                                 wave_mode, return_seq);
+/// Feeds one packet with the given sensor time into an assembler.
+inline drivers::rsm1::AddResult feed_at(drivers::rsm1::FrameAssembler& a, int psn,
+                                        std::int64_t time_us, std::uint8_t wave_mode = 0x04,
+                                        std::uint8_t return_seq = 0) {
+  const auto bytes = make_packet(static_cast<std::uint16_t>(psn), time_us, wave_mode, return_seq);
   drivers::rsm1::MsopHeader h;
   (void)drivers::rsm1::decode_msop_header(bytes, h);
-  a.add(bytes, h, packet_time_us(frame, psn) * 1000);
+  return a.add(bytes, h, time_us * 1000);
+}
+
+/// Feeds packets (frame, psn) into an assembler.
+inline drivers::rsm1::AddResult feed(drivers::rsm1::FrameAssembler& a, int frame, int psn,
+                                     std::uint8_t wave_mode = 0x04, std::uint8_t return_seq = 0) {
+  return feed_at(a, psn, packet_time_us(frame, psn), wave_mode, return_seq);
+}
+
+/// Time of packet psn of dual-return frame k: 1260 packets over the same 100 ms.
+inline std::int64_t dual_packet_time_us(int frame, int psn,
+                                        std::int64_t t0 = 1'700'000'000'000'000) {
+  return t0 + frame * 100'000 + static_cast<std::int64_t>((psn - 1) * (100'000.0 / 1260));
 }
 
 }  // namespace pitseg::test

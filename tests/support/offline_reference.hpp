@@ -82,6 +82,8 @@ inline FrameLabels offline_labels(const std::filesystem::path& rec, const std::s
     map = std::make_unique<core::PriorMap>(config::load_map_info(map_dir).meta, *loader);
   }
   core::Segmenter seg(core::SegmenterConfig{}, rig, map.get());
+  // The tile schedule pitsegd and `pitseg run` follow (core::Segmenter::prefetch_map).
+  if (!poses.empty()) (void)seg.prefetch_map_at(poses.oldest().position.x(), poses.oldest().position.y());
 
   struct Sink final : drivers::rsm1::FrameSink {
     core::Frame a, b;
@@ -102,6 +104,7 @@ inline FrameLabels offline_labels(const std::filesystem::path& rec, const std::s
     for (core::Frame* f : sink.ready) {
       const std::span<std::uint8_t> l(buf.data(), f->size());
       (void)seg.segment(f->view(), poses, l);
+      (void)seg.prefetch_map();
       out[f->meta.sequence].assign(l.begin(), l.end());
     }
     sink.ready.clear();

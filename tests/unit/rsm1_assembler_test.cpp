@@ -8,7 +8,10 @@ namespace pitseg::drivers::rsm1 {
 namespace {
 
 using test::CollectingSink;
+using test::dual_packet_time_us;
 using test::feed;
+using test::feed_at;
+using test::packet_time_us;
 
 class Assembler : public ::testing::Test {
  protected:
@@ -162,7 +165,7 @@ TEST_F(Assembler, NoFreeBufferDropsTheFrameAndCountsIt) {
 
 TEST_F(Assembler, DualReturnKeepsBothPacketsAndReturnNumbers) {
   for (int p = 1; p <= 1260; ++p) {
-    feed(a, 0, p, 0x00, static_cast<std::uint8_t>(p % 2 == 1 ? 1 : 2));
+    feed_at(a, p, dual_packet_time_us(0, p), 0x00, static_cast<std::uint8_t>(p % 2 == 1 ? 1 : 2));
   }
   ASSERT_EQ(sink.delivered.size(), 1U);
   const auto& f = sink.delivered[0];
@@ -176,10 +179,89 @@ TEST_F(Assembler, DualReturnKeepsBothPacketsAndReturnNumbers) {
 
 TEST_F(Assembler, ModeChangeClosesTheFrame) {
   frame(0, 1, 100);
-  for (int p = 101; p <= 1260; ++p) feed(a, 0, p, 0x00, 1);
+  for (int p = 101; p <= 1260; ++p) feed_at(a, p, dual_packet_time_us(0, p), 0x00, 1);
   ASSERT_GE(sink.delivered.size(), 1U);
   EXPECT_EQ(sink.delivered[0].meta.packets_received, 100U);
   EXPECT_EQ(a.stats().mode_changes, 1U);
+}
+
+// Found by `pitseg bench --fault corrupt` (random bytes in 2 % of the datagrams): one packet
+// whose psn, time or mode byte was hit closed the frame, and the packets after it opened another
+// (148 frames for 90 sent). An off-timeline packet now costs itself only.
+TEST_F(Assembler, ACorruptSequenceNumberCostsOnePacketNotTheFrame) {
+  frame(0, 1, 199);
+  feed_at(a, 3, packet_time_us(0, 200));    // low byte hit: far back (was a rewind)
+  frame(0, 201, 299);
+  feed_at(a, 630, packet_time_us(0, 300));  // looks like the last packet (closed the frame)
+  frame(0, 301, 399);
+  feed_at(a, 470, packet_time_us(0, 400));  // a jump forward (later packets looked far back)
+  frame(0, 401, 630);
+  frame(1);
+  ASSERT_EQ(sink.delivered.size(), 2U);
+  EXPECT_EQ(sink.delivered[0].meta.packets_missing, 3U);
+  EXPECT_TRUE(sink.delivered[1].meta.complete);
+  EXPECT_EQ(a.stats().inconsistent, 3U);
+  EXPECT_EQ(a.stats().rewinds, 0U);
+}
+
+TEST_F(Assembler, ACorruptTimeOrModeByteCostsOnePacketNotTheFrame) {
+  frame(0, 1, 99);
+  feed_at(a, 100, packet_time_us(0, 100) + 65'536'000'000);  // a seconds byte: a "clock jump"
+  frame(0, 101, 199);
+  feed_at(a, 200, packet_time_us(0, 200) + 65'536);  // a microseconds byte: a "gap"
+  frame(0, 201, 299);
+  feed_at(a, 300, packet_time_us(0, 300), 0x00);  // wave mode byte: a "mode change"
+  frame(0, 301, 630);
+  ASSERT_EQ(sink.delivered.size(), 1U);
+  EXPECT_EQ(sink.delivered[0].meta.packets_missing, 3U);
+  EXPECT_EQ(a.stats().inconsistent, 3U);
+  EXPECT_EQ(a.stats().clock_jumps + a.stats().time_gaps + a.stats().mode_changes, 0U);
+}
+
+TEST_F(Assembler, ARealClockJumpIsConfirmedByTheNextPacketAndLosesNothing) {
+  frame(0, 1, 300);
+  const std::int64_t jump = 10'000'000;
+  for (int p = 301; p <= 630; ++p) feed_at(a, p, packet_time_us(0, p) + jump);
+  for (int p = 1; p <= 630; ++p) feed_at(a, p, packet_time_us(1, p) + jump);
+  ASSERT_EQ(sink.delivered.size(), 3U);
+  EXPECT_EQ(sink.delivered[0].meta.packets_received, 300U);
+  EXPECT_EQ(sink.delivered[1].meta.packets_received, 330U);  // the held packet opened it
+  EXPECT_EQ(sink.delivered[1].meta.stamp_utc_us, packet_time_us(0, 301) + jump);
+  EXPECT_TRUE(sink.delivered[2].meta.complete);
+  EXPECT_EQ(a.stats().clock_jumps, 1U);
+  EXPECT_EQ(a.stats().inconsistent, 0U);
+}
+
+TEST_F(Assembler, ASensorRestartMidFrameIsARewind) {
+  frame(0, 1, 300);
+  for (int p = 1; p <= 630; ++p) feed_at(a, p, packet_time_us(0, 301) + (p - 1) * 158);
+  ASSERT_EQ(sink.delivered.size(), 2U);
+  EXPECT_EQ(sink.delivered[0].meta.packets_received, 300U);
+  EXPECT_TRUE(sink.delivered[1].meta.complete);
+  EXPECT_EQ(a.stats().rewinds, 1U);
+  EXPECT_EQ(a.stats().inconsistent, 0U);
+}
+
+TEST_F(Assembler, ACorruptFirstPacketDoesNotMakeAFrameOfItsOwn) {
+  frame(0);
+  feed_at(a, 1, packet_time_us(1, 1) + 3'000'000);  // the next frame's first packet, time hit
+  frame(1, 2, 630);
+  frame(2);
+  ASSERT_EQ(sink.delivered.size(), 3U);
+  EXPECT_EQ(sink.delivered[1].meta.packets_received, 629U);
+  EXPECT_EQ(a.stats().inconsistent, 1U);
+  EXPECT_EQ(a.stats().packets, a.stats().packets_kept + a.stats().inconsistent);
+  // At start-up, with nothing to compare against, the odd first packet opens a frame; the
+  // next two agree on the real timeline, and the lone packet is discarded, not delivered.
+  CollectingSink sink2{3};
+  FrameAssembler b{AssemblerConfig{}, sink2};
+  feed_at(b, 1, packet_time_us(0, 1) + 3'000'000);
+  for (int p = 2; p <= 630; ++p) feed(b, 0, p);
+  ASSERT_EQ(sink2.delivered.size(), 1U);
+  EXPECT_EQ(sink2.delivered[0].meta.sequence, 0U);
+  EXPECT_EQ(sink2.delivered[0].meta.packets_received, 629U);
+  EXPECT_EQ(b.stats().inconsistent, 1U);
+  EXPECT_EQ(b.stats().packets, b.stats().packets_kept + b.stats().inconsistent);
 }
 
 TEST_F(Assembler, FlushDeliversTheOpenFrame) {

@@ -176,6 +176,7 @@ int run_lidar(const LidarOptions& o) {
   print_counter("lidar type not 0x10", rs.lidar_type_unexpected);
   print_counter("microseconds > 999999", rs.bad_micros);
   print_counter("psn 0 or out of range", as.bad_psn);
+  print_counter("off the frame's timeline (corrupt psn/time/mode)", as.inconsistent);
   print_counter("rewinds", as.rewinds);
   print_counter("forward jumps > window", as.jumps);
   print_counter("return-mode changes", as.mode_changes);

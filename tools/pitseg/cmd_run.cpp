@@ -96,9 +96,13 @@ int run(const RunOptions& o) {
   const auto bytes = std::filesystem::file_size(rec.lidar);
   ProgressBar bar("run", bytes, !o.quiet);
   const auto t0 = std::chrono::steady_clock::now();
+  // As pitsegd does: every tile near the first nav pose before the first frame, then a few after
+  // each frame (core::Segmenter::prefetch_map), so both label a recording alike.
+  if (!poses.empty()) (void)seg.prefetch_map_at(poses.oldest().position.x(), poses.oldest().position.y());
   const ReplaySummary sum = replay_lidar(rec.lidar, drivers::rsm1::ReceiverConfig{}, [&](const core::Frame& f) {
     const std::span<std::uint8_t> out(labels.data(), f.size());
     const core::FrameReport r = seg.segment(f.view(), poses, out);
+    (void)seg.prefetch_map();
     FrameRecord row;
     row.frame = f.meta.sequence;
     row.stamp_utc_us = f.meta.stamp_utc_us;

@@ -68,6 +68,8 @@ struct SegmenterConfig {
   /// Points off the map below that fraction are judged against the nearest mapped ground within
   /// this distance (its plane extrapolated, with a wider threshold); else unclassified.
   float extrapolate_radius = 4.0F;
+  /// Tiles prefetch_map() loads at most per call (between frames; ~3 ms each).
+  std::size_t map_prefetch_tiles = 4;
   RoiConfig roi;
   RegistrationConfig registration;
   BackgroundConfig background;
@@ -119,6 +121,16 @@ class Segmenter {
   /// Labels frame into labels (labels.size() == frame.size(), DESIGN.md label byte). A point
   /// flagged valid whose coordinates are NaN, infinite or beyond ±10 km counts as invalid (0).
   FrameReport segment(const FrameView& frame, const PoseBuffer& poses, std::span<std::uint8_t> labels);
+
+  /// Loads map tiles ahead of need, off the latency path: around the last frame's position, at
+  /// most config().map_prefetch_tiles. The daemon calls it after publishing each frame and
+  /// `pitseg run` after each frame (the same sequence, so their labels agree), so that segment()
+  /// seldom has a tile to load. Allocates (new tiles). Without a map, or before any frame had a
+  /// pose: nothing.
+  MapUpdate prefetch_map();
+  /// Every tile in range of (x, y), map frame: at start-up, at the first nav pose, so that the
+  /// first frames neither wait for tiles nor fall back for want of them.
+  MapUpdate prefetch_map_at(double x, double y);
 
   /// The last frame's ROI outline (vehicle heading frame, metres).
   [[nodiscard]] std::span<const Eigen::Vector2f> roi_polygon() const noexcept;

@@ -31,6 +31,7 @@ enum class Ctr : std::size_t {
   kBadPsn,
   kDuplicates,
   kLateDropped,
+  kInconsistent,       ///< off the frame's timeline (corrupt psn/time/mode), not confirmed
   kLidarSourceErrors,  ///< socket errors, truncated capture records
   kNavSamples,         ///< epochs decoded
   kNavUnusable,        ///< epochs that give no pose (no fix, no heading, implausible)

@@ -93,6 +93,8 @@ class PriorMap {
   /// Re-centres the window on (x, y) and loads/evicts tiles. A corrupt or missing tile is
   /// recorded in errors() once and never retried; the rest of the map serves.
   MapUpdate update(double x, double y);
+  /// The same with an explicit budget of tile loads.
+  MapUpdate update(double x, double y, std::size_t budget) { return refresh(x, y, budget); }
   /// Loads every in-range tile at once (offline tools, start-up).
   MapUpdate load_all_near(double x, double y);
 

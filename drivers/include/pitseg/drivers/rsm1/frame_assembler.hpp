@@ -18,6 +18,11 @@ struct AssemblerConfig {
   std::uint16_t reorder_window = 10;             ///< late packets within this many are kept
   std::int64_t max_gap_us = 50'000;    ///< a sensor-time gap this long inside a frame closes it
   std::int64_t clock_jump_us = 1'000'000;  ///< a sensor-time jump this large closes the frame
+  /// A packet's time may stray this far from where its psn puts it on the frame's timeline
+  /// (psn × 100 ms / packets per frame from the latest packet). Farther: the packet breaks the
+  /// frame, and the break is believed only when the next packet confirms it (a corrupted psn,
+  /// time or mode byte costs that one packet instead of splitting the frame).
+  std::int64_t timeline_tolerance_us = 10'000;
   PointFilterConfig filter;            ///< range and angle validity
 };
 
@@ -35,6 +40,7 @@ struct AssemblerStats {
   std::uint64_t time_gaps = 0;            ///< frame closed by a gap in sensor time
   std::uint64_t clock_jumps = 0;          ///< frame closed by a sensor clock jump
   std::uint64_t time_backwards = 0;       ///< packet time went back by more than 10 ms
+  std::uint64_t inconsistent = 0;         ///< off the frame's timeline, not confirmed: dropped
   std::uint64_t frames = 0;               ///< frames delivered to the sink
   std::uint64_t frames_incomplete = 0;    ///< of those, with missing packets
   std::uint64_t frames_no_buffer = 0;     ///< frames dropped: the sink had no free buffer
@@ -58,7 +64,9 @@ class FrameSink {
 };
 
 /// Outcome of one add().
-enum class AddResult : std::uint8_t { kKept, kDuplicate, kBadPsn, kLateDropped, kNoBuffer };
+/// kHeld: the packet breaks the open frame's timeline (psn, time or mode); it is kept aside and
+/// its fate decided by the next packet (it opens the next frame, or it is counted inconsistent).
+enum class AddResult : std::uint8_t { kKept, kDuplicate, kBadPsn, kLateDropped, kNoBuffer, kHeld };
 
 /// Sequence-number frame assembly. Not thread-safe; one producer. Allocates only in the
 /// constructor; add() and flush() never allocate.
@@ -70,16 +78,27 @@ class FrameAssembler {
   AddResult add(std::span<const std::uint8_t> payload, const MsopHeader& header,
                 std::int64_t host_ns) noexcept;
 
-  /// Closes and delivers the open frame, if any (end of a recording).
+  /// Closes and delivers the open frame, if any (end of a recording). A held packet nothing
+  /// confirmed is counted inconsistent.
   void flush() noexcept;
 
   [[nodiscard]] const AssemblerStats& stats() const noexcept { return stats_; }
   [[nodiscard]] const MsopDecoder& decoder() const noexcept { return decoder_; }
 
  private:
+  enum class Fit : std::uint8_t { kSameFrame, kNextFrame, kBreak };
+
   void open_frame(const MsopHeader& h, std::int64_t host_ns) noexcept;
   void close_frame() noexcept;
+  void discard_frame() noexcept;
+  AddResult place(std::span<const std::uint8_t> payload, const MsopHeader& h,
+                  std::int64_t host_ns) noexcept;
+  AddResult accept(std::span<const std::uint8_t> payload, const MsopHeader& h,
+                   std::int64_t host_ns) noexcept;
   [[nodiscard]] bool is_straggler(const MsopHeader& h) const noexcept;
+  [[nodiscard]] Fit fit(const MsopHeader& h) const noexcept;
+  [[nodiscard]] bool follows(const MsopHeader& before, const MsopHeader& h) const noexcept;
+  void count_break(const MsopHeader& h) noexcept;
 
   AssemblerConfig config_;
   FrameSink& sink_;
@@ -110,6 +129,19 @@ class FrameAssembler {
   bool have_closed_ = false;
   std::int64_t closed_last_us_ = 0;  // last packet time of the latest closed frame
   std::uint16_t closed_max_psn_ = 0;
+  // Timeline anchor: the newest in-order packet (kept across the close of a frame).
+  bool have_anchor_ = false;
+  std::uint16_t anchor_psn_ = 0;
+  std::uint16_t anchor_max_psn_ = 0;
+  std::uint8_t anchor_wave_ = 0;
+  std::int64_t anchor_us_ = 0;
+  // A packet off the timeline, waiting for the next one to confirm or refute the break.
+  bool held_ = false;
+  MsopHeader held_header_;
+  std::int64_t held_host_ns_ = 0;
+  std::vector<std::uint8_t> held_payload_;  // capacity kMsopLen, allocated once
+  std::size_t held_len_ = 0;
+  core::Frame* spare_ = nullptr;  // buffer of a discarded one-packet frame, reused first
   AssemblerStats stats_;
 };
 

@@ -307,7 +307,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const float range2 = dh2 + dzh * dzh;
       // Range noise acts along the ray: its vertical share is the ray's slope (steep near the
       // truck, grazing far away). Angular and attitude errors grow with horizontal distance.
-      float var = base_var + c.tile->ground_var[c.index] + range_var * (dzh * dzh) / std::max(range2, 1e-6F) +
+      float var = base_var + c.rt().var + range_var * (dzh * dzh) / std::max(range2, 1e-6F) +
                   horiz_var_per_m2 * dh2;
       if ((c.flags() & kCellInterpolated) != 0) var += bg.interpolated_sigma * bg.interpolated_sigma;
       const float sigma = std::sqrt(var);
@@ -317,14 +317,14 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const bool ground = d <= above && d >= -below;
       cls = static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround);
       if (!ground && d > above) {
-        c.tile->obstacle_stamp[c.index] = s.frame_counter;
+        c.rt().obstacle_stamp = s.frame_counter;
       } else if (ground && bg.obstacle_k > 0.0F && d > bg.obstacle_k * sigma) {
         s.low_idx.push_back(i);
       }
       if (ground && update && std::abs(d) <= bg.update_gate * sigma &&
-          c.tile->update_stamp[c.index] != s.frame_counter) {
+          c.rt().update_stamp != s.frame_counter) {
         // Once per cell per frame; applied below, after the frame's obstacles are known.
-        c.tile->update_stamp[c.index] = s.frame_counter;
+        c.rt().update_stamp = s.frame_counter;
         s.pending_updates.push_back({c.tile, c.index, d});
       }
     } else if (c.cell_class() == CellClass::kNonGround) {
@@ -347,7 +347,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       for (int dx = -1; dx <= 1; ++dx) {
         const CellRef c = s.map->cell(s.mx[i] + static_cast<float>(dx) * cell_size,
                                       s.my[i] + static_cast<float>(dy) * cell_size);
-        if (c.loaded() && c.tile->obstacle_stamp[c.index] == s.frame_counter) {
+        if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) {
           near_obstacle = true;
           break;
         }
@@ -357,7 +357,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     {
       // The point is part of an obstacle: its cell is not background this frame.
       const CellRef own = s.map->cell(s.mx[i], s.my[i]);
-      if (own.loaded()) own.tile->obstacle_stamp[own.index] = s.frame_counter;
+      if (own.loaded()) own.rt().obstacle_stamp = s.frame_counter;
     }
     labels[i] = static_cast<std::uint8_t>(static_cast<std::uint8_t>(LabelClass::kNonGround) | (labels[i] & kLabelRoiBit));
     --rep.ground;
@@ -368,11 +368,13 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // rock would otherwise lift the map's ground under it pass after pass, and with it the
   // threshold, until the obstacle's lower part reads as ground.
   for (const Impl::PendingUpdate& u : s.pending_updates) {
-    if (u.tile->obstacle_stamp[u.index] == s.frame_counter) continue;
+    RuntimeCell& rc = u.tile->runtime[u.index];
+    if (rc.obstacle_stamp == s.frame_counter) continue;
     const float p = bg.update_rate;
-    u.tile->ground_z[u.index] += p * u.d;
-    float& v = u.tile->ground_var[u.index];
-    v = std::min((1.0F - p) * v + p * u.d * u.d, bg.max_variance);
+    rc.z += p * u.d;
+    rc.var = std::min((1.0F - p) * rc.var + p * u.d * u.d, bg.max_variance);
+    u.tile->ground_z[u.index] = rc.z;  // the stored layers stay the truth for tools and tests
+    u.tile->ground_var[u.index] = rc.var;
     ++rep.cells_updated;
   }
   const std::int64_t t5 = s.now();
@@ -419,7 +421,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       }
       if (!best.loaded()) continue;
       const float dist = std::sqrt(static_cast<float>(best_d2)) * cell_size;
-      const float sigma = std::sqrt(base_var + best.tile->ground_var[best.index]) + 0.05F * dist;
+      const float sigma = std::sqrt(base_var + best.rt().var) + 0.05F * dist;
       const float d = z - best.ground_at(x, y);
       const bool ground = d <= std::min(bg.k * sigma, bg.max_threshold) && d >= -bg.k_below * sigma;
       labels[i] = static_cast<std::uint8_t>(

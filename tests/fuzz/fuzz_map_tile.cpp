@@ -45,7 +45,7 @@ void check_layers(const core::MapTile& t) {
   PITSEG_FUZZ_CHECK(t.ground_var.size() == n && t.ground_count.size() == n && t.count.size() == n);
   PITSEG_FUZZ_CHECK(t.z_min.size() == n && t.z_max.size() == n && t.cell_class.size() == n);
   PITSEG_FUZZ_CHECK(t.flags.size() == n && t.mean.size() == 3 * n && t.cov.size() == 6 * n);
-  PITSEG_FUZZ_CHECK(t.update_stamp.size() == n && t.obstacle_stamp.size() == n);
+  PITSEG_FUZZ_CHECK(t.runtime.size() == n);
   for (const std::uint8_t c : t.cell_class) PITSEG_FUZZ_CHECK(c <= 3);
 }
 

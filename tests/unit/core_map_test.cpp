@@ -43,7 +43,11 @@ TEST(MapTile, RoundTripKeepsEveryLayer) {
   EXPECT_EQ(back.flags, t.flags);
   ASSERT_EQ(back.boundary.size(), 2U);
   EXPECT_FLOAT_EQ(back.boundary[1].y, 5.5F);
-  EXPECT_EQ(back.update_stamp.size(), back.size());
+  ASSERT_EQ(back.runtime.size(), back.size());
+  for (std::size_t i = 0; i < back.size(); ++i) {  // the packed runtime layer mirrors the layers
+    EXPECT_EQ(back.runtime[i].gx, t.ground_gx[i]);
+    EXPECT_EQ(back.runtime[i].cell_class, t.cell_class[i]);
+  }
 }
 
 TEST(MapTile, CorruptionIsAClearError) {

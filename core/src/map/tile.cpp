@@ -30,8 +30,21 @@ void MapTile::reset(TileKey k, std::uint32_t n, float cell) {
   mean.assign(3 * m, nan);
   cov.assign(6 * m, nan);
   boundary.clear();
-  update_stamp.assign(m, 0);
-  obstacle_stamp.assign(m, 0);
+  runtime.clear();
+}
+
+void MapTile::pack_runtime() {
+  const std::size_t n = size();
+  runtime.assign(n, RuntimeCell{});
+  for (std::size_t i = 0; i < n; ++i) {
+    RuntimeCell& r = runtime[i];
+    r.z = ground_z[i];
+    r.gx = ground_gx[i];
+    r.gy = ground_gy[i];
+    r.var = ground_var[i];
+    r.cell_class = cell_class[i];
+    r.flags = flags[i];
+  }
 }
 
 namespace {
@@ -136,11 +149,10 @@ std::string decode_tile(std::span<const std::uint8_t> bytes, MapTile& t) {
                   take(in, t.flags, n) && take(in, t.mean, 3 * n) && take(in, t.cov, 6 * n) &&
                   take(in, t.boundary, nb);
   if (!ok) return "truncated tile payload";
-  t.update_stamp.assign(n, 0);
-  t.obstacle_stamp.assign(n, 0);
   for (std::uint8_t c : t.cell_class) {
     if (c > static_cast<std::uint8_t>(CellClass::kMixed)) return "invalid cell class in tile";
   }
+  t.pack_runtime();
   return "";
 }
 

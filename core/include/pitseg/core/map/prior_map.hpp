@@ -62,17 +62,17 @@ struct CellRef {
   std::uint32_t index = 0;
   float cx = 0, cy = 0;  ///< cell centre, map frame
   [[nodiscard]] bool loaded() const noexcept { return tile != nullptr; }
+  /// The cell's packed runtime layers. Only when loaded().
+  [[nodiscard]] RuntimeCell& rt() const noexcept { return tile->runtime[index]; }
   [[nodiscard]] CellClass cell_class() const noexcept {
-    return tile ? static_cast<CellClass>(tile->cell_class[index]) : CellClass::kUnknown;
+    return tile ? static_cast<CellClass>(rt().cell_class) : CellClass::kUnknown;
   }
-  [[nodiscard]] std::uint8_t flags() const noexcept { return tile ? tile->flags[index] : 0; }
-  [[nodiscard]] bool has_ground() const noexcept {
-    return tile && !std::isnan(tile->ground_z[index]);
-  }
+  [[nodiscard]] std::uint8_t flags() const noexcept { return tile ? rt().flags : 0; }
+  [[nodiscard]] bool has_ground() const noexcept { return tile && !std::isnan(rt().z); }
   /// Ground height of the cell's plane at (x, y). Only when has_ground().
   [[nodiscard]] float ground_at(float x, float y) const noexcept {
-    return tile->ground_z[index] + tile->ground_gx[index] * (x - cx) +
-           tile->ground_gy[index] * (y - cy);
+    const RuntimeCell& r = rt();
+    return r.z + r.gx * (x - cx) + r.gy * (y - cy);
   }
 };
 

@@ -37,6 +37,21 @@ struct BoundaryPoint {
   float x = 0, y = 0, z = 0;
 };
 
+/// What the runtime reads for every live point, packed per cell: one cache line holds two cells,
+/// where the separate layers cost a line each (the per-point look-up is random access over
+/// megabytes of tiles). Not stored; built from the layers by decode_tile().
+struct RuntimeCell {
+  float z = 0;       ///< ground_z (NaN: no ground model); moved by the online update
+  float gx = 0, gy = 0;
+  float var = 0;     ///< ground_var; moved by the online update
+  std::uint32_t update_stamp = 0;    ///< frame number of the cell's last online update
+  std::uint32_t obstacle_stamp = 0;  ///< frame number in which a clearly non-ground point fell in it
+  std::uint8_t cell_class = 0;
+  std::uint8_t flags = 0;
+  std::uint8_t pad[6] = {};
+};
+static_assert(sizeof(RuntimeCell) == 32);
+
 /// Raster layers of one tile, cells in row-major order (index = cy * cells + cx, cy north).
 /// All layers have cells*cells entries.
 struct MapTile {
@@ -58,13 +73,13 @@ struct MapTile {
   std::vector<float> mean;  ///< 3 per cell
   std::vector<float> cov;   ///< 6 per cell
   std::vector<BoundaryPoint> boundary;
-  /// Runtime only (not stored): frame number of the last online update of each cell.
-  std::vector<std::uint32_t> update_stamp;
-  /// Runtime only: frame number in which a clearly non-ground live point fell in the cell.
-  std::vector<std::uint32_t> obstacle_stamp;
+  /// Runtime only (not stored): the layers the per-point look-up reads, packed (RuntimeCell).
+  std::vector<RuntimeCell> runtime;
 
-  /// Allocates every layer for n x n cells, filled with "unknown".
+  /// Allocates every stored layer for n x n cells, filled with "unknown" (no runtime layer).
   void reset(TileKey k, std::uint32_t n, float cell);
+  /// (Re)builds the runtime layer from the stored layers.
+  void pack_runtime();
   [[nodiscard]] std::size_t size() const noexcept { return std::size_t{cells} * cells; }
 };
 

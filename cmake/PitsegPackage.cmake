@@ -45,7 +45,9 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # pitseg_<version>_<arch>.deb
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # Depends from dpkg-shlibdeps on the binaries
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "procps")  # /bin/kill: the unit's ExecReload (SIGHUP reopens logs)
+# procps: /bin/kill, the unit's ExecReload (SIGHUP reopens logs); adduser: the postinst creates
+# the service account (User=pitseg).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "procps, adduser")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 
 # Maintainer scripts: conffiles always; systemd reloads only when the package ships a unit.

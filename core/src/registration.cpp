@@ -18,17 +18,18 @@ const char* to_string(RegistrationStatus s) noexcept {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr std::size_t kTableSize = 1U << 16;  // open addressing slots (power of two)
+constexpr std::int64_t kGridSide = 512;       // stage-2 cell grid: ±128 m at 0.5 m cells
+constexpr std::size_t kMaxCells = 1U << 15;    // stage-2 cells in use at most
 
 std::int64_t pack(std::int64_t gx, std::int64_t gy) {
   return static_cast<std::int64_t>((static_cast<std::uint64_t>(gx) << 32) ^
                                    (static_cast<std::uint64_t>(gy) & 0xFFFFFFFFULL));
 }
 
-std::size_t hash_key(std::int64_t key) {
-  return static_cast<std::size_t>((static_cast<std::uint64_t>(key) * 0x9E3779B97F4A7C15ULL) >> 48) &
-         (kTableSize - 1);
+std::int64_t key_x(std::int64_t key) {
+  return static_cast<std::int32_t>(static_cast<std::uint64_t>(key) >> 32);
 }
+std::int64_t key_y(std::int64_t key) { return static_cast<std::int32_t>(key & 0xFFFFFFFF); }
 
 float median_inplace(std::vector<float>& v, std::size_t n) {
   if (n == 0) return 0.0F;
@@ -62,8 +63,8 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
   abs_dev_.resize(config.max_points + 8);
   lx_.resize(config.max_points + 8);
   ly_.resize(config.max_points + 8);
-  cells_.resize(kTableSize);
-  used_slots_.reserve(kTableSize);
+  grid_.assign(static_cast<std::size_t>(kGridSide * kGridSide), -1);
+  cells_.resize(kMaxCells);
   candidates_.reserve(config.max_candidates);
   pairs_.reserve(config.top_cells * 9 + 8);
   boundary_keys_.reserve(config.max_boundary_cells);
@@ -71,37 +72,30 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
 }
 
 Registration::CellStats* Registration::find(std::int64_t key) noexcept {
-  std::size_t h = hash_key(key);
-  for (std::size_t probe = 0; probe < kTableSize; ++probe) {
-    CellStats& c = cells_[h];
-    if (!c.used) return nullptr;
-    if (c.key == key) return &c;
-    h = (h + 1) & (kTableSize - 1);
-  }
-  return nullptr;
+  const std::int64_t ix = key_x(key) - gx0_, iy = key_y(key) - gy0_;
+  if (ix < 0 || iy < 0 || ix >= kGridSide || iy >= kGridSide) return nullptr;
+  const std::int32_t k = grid_[static_cast<std::size_t>(iy * kGridSide + ix)];
+  return k < 0 ? nullptr : &cells_[static_cast<std::size_t>(k)];
 }
 
 Registration::CellStats* Registration::find_or_add(std::int64_t key) noexcept {
-  if (used_slots_.size() >= kTableSize / 2) return find(key);  // keep the load factor low
-  std::size_t h = hash_key(key);
-  for (std::size_t probe = 0; probe < kTableSize; ++probe) {
-    CellStats& c = cells_[h];
-    if (!c.used) {
-      c = CellStats{};
-      c.used = true;
-      c.key = key;
-      used_slots_.push_back(static_cast<std::uint32_t>(h));
-      return &c;
-    }
-    if (c.key == key) return &c;
-    h = (h + 1) & (kTableSize - 1);
-  }
-  return nullptr;
+  const std::int64_t ix = key_x(key) - gx0_, iy = key_y(key) - gy0_;
+  if (ix < 0 || iy < 0 || ix >= kGridSide || iy >= kGridSide) return nullptr;
+  const auto g = static_cast<std::size_t>(iy * kGridSide + ix);
+  if (grid_[g] >= 0) return &cells_[static_cast<std::size_t>(grid_[g])];
+  if (ncells_ >= cells_.size()) return nullptr;
+  CellStats& c = cells_[ncells_];
+  c = CellStats{};
+  c.used = true;
+  c.key = key;
+  c.grid = static_cast<std::uint32_t>(g);
+  grid_[g] = static_cast<std::int32_t>(ncells_++);
+  return &c;
 }
 
 void Registration::clear_cells() noexcept {
-  for (std::uint32_t s : used_slots_) cells_[s] = CellStats{};
-  used_slots_.clear();
+  for (std::size_t s = 0; s < ncells_; ++s) grid_[cells_[s].grid] = -1;
+  ncells_ = 0;
 }
 
 RegistrationResult Registration::run(const MapPoints& pts, std::span<const std::uint32_t> ground,
@@ -306,6 +300,12 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     const auto i = static_cast<std::int64_t>(f);
     return static_cast<double>(i) > f ? i - 1 : i;  // floor without a libm call
   };
+  if (!(std::abs(pivot.x()) < 1e8 && std::abs(pivot.y()) < 1e8)) {  // also NaN
+    r.reason = "stage 2 skipped: vehicle position off any map";
+    return;
+  }
+  gx0_ = gidx(pivot.x()) - kGridSide / 2;
+  gy0_ = gidx(pivot.y()) - kGridSide / 2;
   // Boundary cells and their 5x5 neighbourhoods (the live height variance is taken there).
   for (const BoundaryPoint& b : boundary) {
     if (boundary_keys_.size() >= config_.max_boundary_cells) break;
@@ -357,7 +357,7 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   };
   const Eigen::Isometry3d t1 = r.correction;
   auto accumulate = [&](const Eigen::Isometry3d& t, bool collect) {
-    for (std::uint32_t s : used_slots_) {
+    for (std::size_t s = 0; s < ncells_; ++s) {
       CellStats& c = cells_[s];
       c.n = 0;
       c.sx = c.sy = c.sz = c.sxx = c.sxy = c.sxz = c.syy = c.syz = c.szz = 0.0;
@@ -453,7 +453,7 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   Eigen::Vector3d xi = Eigen::Vector3d::Zero();  // tx, ty, yaw applied after stage 1
   auto build_pairs = [&]() {
     pairs_.clear();
-    for (std::uint32_t s : used_slots_) {
+    for (std::size_t s = 0; s < ncells_; ++s) {
       const CellStats& c = cells_[s];
       if (!c.selected || c.n < config_.min_cell_points) continue;
       const auto gx = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint64_t>(c.key) >> 32));

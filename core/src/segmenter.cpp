@@ -267,13 +267,18 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     corr = rep.registration.correction;
     rep.pose = corr * q.pose;
     if (!corr.isApprox(Eigen::Isometry3d::Identity())) {
+      // Plain scalar code: Eigen's fixed-size product is not inlined at -O2 and cost a call per
+      // point here.
       const Eigen::Matrix3f r = corr.linear().cast<float>();
       const Eigen::Vector3f tr = corr.translation().cast<float>();
+      const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2), r10 = r(1, 0), r11 = r(1, 1),
+                  r12 = r(1, 2), r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+      const float o0 = tr.x(), o1 = tr.y(), o2 = tr.z();
       for (std::uint32_t i : s.valid_idx) {
-        const Eigen::Vector3f m = r * Eigen::Vector3f(s.mx[i], s.my[i], s.mz[i]) + tr;
-        s.mx[i] = m.x();
-        s.my[i] = m.y();
-        s.mz[i] = m.z();
+        const float x = s.mx[i], y = s.my[i], z = s.mz[i];
+        s.mx[i] = r00 * x + r01 * y + r02 * z + o0;
+        s.my[i] = r10 * x + r11 * y + r12 * z + o1;
+        s.mz[i] = r20 * x + r21 * y + r22 * z + o2;
       }
     }
   }

@@ -90,6 +90,14 @@ bool CoreLoop::nav_covers(const core::Frame& f) const noexcept {
   return newest_nav_utc_us_ >= f.meta.last_point_utc_us;
 }
 
+// Nav silent for nav_silent_ms (or never heard since start): a frame is not held for it — the
+// wait would only add nav_wait_ms to every frame's latency while nav is down.
+bool CoreLoop::nav_silent(std::int64_t now) const noexcept {
+  if (s_.cfg.nav.source == config::NavSource::kNone || s_.nav_ended.load(std::memory_order_acquire)) return false;
+  const std::int64_t since = now - (last_nav_mono_ != 0 ? last_nav_mono_ : start_mono_);
+  return since > std::int64_t{s_.cfg.core.nav_silent_ms} * kNsPerMs;
+}
+
 void CoreLoop::process(std::int64_t now) noexcept {
   FrameSlot& slot = *s_.frames[pending_];
   const core::Frame& f = slot.frame;
@@ -169,7 +177,9 @@ void CoreLoop::run() {
   tick(start_mono_);
   while (!s_.stop.load(std::memory_order_relaxed)) {
     std::int64_t wake_at = next_tick_;
-    if (have_pending_) wake_at = std::min(wake_at, s_.frames[pending_]->ready_mono_ns + nav_wait);
+    if (have_pending_) {
+      wake_at = std::min(wake_at, nav_silent(mono_ns()) ? mono_ns() : s_.frames[pending_]->ready_mono_ns + nav_wait);
+    }
     if (wake_on_frame || have_pending_) {
       (void)s_.core_wake.wait_until(wake_at);  // early on a frame or a nav sample
     } else {
@@ -184,7 +194,7 @@ void CoreLoop::run() {
     bool processed = false;
     if (have_pending_) {
       const FrameSlot& slot = *s_.frames[pending_];
-      if (nav_covers(slot.frame) || now >= slot.ready_mono_ns + nav_wait) {
+      if (nav_covers(slot.frame) || nav_silent(now) || now >= slot.ready_mono_ns + nav_wait) {
         process(now);
         processed = true;
         now = mono_ns();

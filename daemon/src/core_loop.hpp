@@ -30,6 +30,7 @@ class CoreLoop {
   void drain_nav(std::int64_t now) noexcept;
   void take_frames() noexcept;
   [[nodiscard]] bool nav_covers(const core::Frame& f) const noexcept;
+  [[nodiscard]] bool nav_silent(std::int64_t now) const noexcept;
   void process(std::int64_t now) noexcept;
   void tick(std::int64_t now) noexcept;
   void release_frame(std::uint32_t i) noexcept;

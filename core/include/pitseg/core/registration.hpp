@@ -96,7 +96,8 @@ class Registration {
               const Eigen::Vector3d& pivot, RegistrationResult& r) noexcept;
 
   struct CellStats {
-    std::int64_t key = 0;  // packed cell coordinates; 0 = empty slot marker via used flag
+    std::int64_t key = 0;  // packed cell coordinates
+    std::uint32_t grid = 0;  // its entry in grid_
     bool used = false;
     bool boundary = false;
     bool selected = false;
@@ -110,8 +111,12 @@ class Registration {
   RegistrationConfig config_;
   std::vector<std::uint32_t> samples_;
   std::vector<float> residuals_, abs_dev_, lx_, ly_;
-  std::vector<CellStats> cells_;  // open addressing, power-of-two size
-  std::vector<std::uint32_t> used_slots_;
+  // Stage 2's cells: a dense grid of indices around the vehicle (direct look-up, no hashing,
+  // 1 MB) into the cells in use, stored densely in insertion order.
+  std::vector<std::int32_t> grid_;  // kGridSide², -1: no cell
+  std::int64_t gx0_ = 0, gy0_ = 0;  // global cell index of grid_ (0, 0)
+  std::vector<CellStats> cells_;    // capacity fixed in the constructor
+  std::size_t ncells_ = 0;
   std::vector<std::uint32_t> candidates_;
   struct Pair {
     Eigen::Vector3d mu_s, mu_g;

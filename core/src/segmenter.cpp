@@ -118,6 +118,11 @@ MapUpdate Segmenter::prefetch_map_at(double x, double y) {
   return impl_->map->load_all_near(x, y);
 }
 
+MapUpdate Segmenter::prefetch_map_at(double x, double y, std::size_t budget) {
+  if (impl_->map == nullptr) return {};
+  return impl_->map->update(x, y, budget);
+}
+
 std::span<const Eigen::Vector2f> Segmenter::roi_polygon() const noexcept {
   if (!impl_->roi_valid) return {};
   return impl_->roi.polygon();

@@ -65,9 +65,12 @@ void CoreLoop::drain_nav(std::int64_t now) noexcept {
     (void)poses_.push(e.pose);
   }
   if (!map_prefetched_ && !poses_.empty()) {
-    // Start-up: every tile around the first pose before the first frame needs it.
-    map_prefetched_ = true;
-    (void)segmenter_->prefetch_map_at(poses_.oldest().position.x(), poses_.oldest().position.y());
+    // Start-up: the tiles around the first pose before the first frames need them, a few per
+    // nav sample (~6 ms a tile) so that the loop's ticks and a frame arriving meanwhile wait
+    // little, not for the whole window.
+    const core::MapUpdate u = segmenter_->prefetch_map_at(
+        poses_.oldest().position.x(), poses_.oldest().position.y(), segmenter_->config().map_prefetch_tiles);
+    map_prefetched_ = u.pending == 0 || any_frame_;
   }
 }
 

@@ -68,8 +68,9 @@ struct SegmenterConfig {
   /// Points off the map below that fraction are judged against the nearest mapped ground within
   /// this distance (its plane extrapolated, with a wider threshold); else unclassified.
   float extrapolate_radius = 4.0F;
-  /// Tiles prefetch_map() loads at most per call (between frames; ~3 ms each).
-  std::size_t map_prefetch_tiles = 4;
+  /// Tiles prefetch_map() loads at most per call (between frames; ~6 ms each: two stay within
+  /// the daemon's 20 ms tick tolerance).
+  std::size_t map_prefetch_tiles = 2;
   RoiConfig roi;
   RegistrationConfig registration;
   BackgroundConfig background;
@@ -131,6 +132,8 @@ class Segmenter {
   /// Every tile in range of (x, y), map frame: at start-up, at the first nav pose, so that the
   /// first frames neither wait for tiles nor fall back for want of them.
   MapUpdate prefetch_map_at(double x, double y);
+  /// The same, at most `budget` tiles per call (call again while the result has pending > 0).
+  MapUpdate prefetch_map_at(double x, double y, std::size_t budget);
 
   /// The last frame's ROI outline (vehicle heading frame, metres).
   [[nodiscard]] std::span<const Eigen::Vector2f> roi_polygon() const noexcept;

@@ -113,4 +113,26 @@ void BM_MapBoundaryNear(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(n);
 }
 BENCHMARK(BM_MapBoundaryNear)->Unit(benchmark::kMicrosecond);
+
+// The ROI step on its own (roi_us above also holds boundary_near): the fixture's berm lines
+// around the vehicle, rasterised, filled and traced.
+void BM_RoiExtract(benchmark::State& state) {
+  Fixture& fx = fixture();
+  core::PriorMapConfig mc;
+  mc.max_loads_per_update = 100;
+  core::PriorMap map(fx.meta, fx.store, mc);
+  (void)map.load_all_near(20.0, 1.0);
+  core::RoiExtractor roi;
+  std::vector<core::BoundaryPoint> out(40'000);
+  const std::size_t n = map.boundary_near(20.0F, 1.0F, roi.config().boundary_radius, out);
+  const std::span<const core::BoundaryPoint> b(out.data(), n);
+  core::RoiStats s;
+  for (auto _ : state) {
+    s = roi.extract(b, 20.0, 1.0, 0.0);
+    benchmark::DoNotOptimize(s);
+  }
+  state.counters["points"] = static_cast<double>(n);
+  state.counters["region_cells"] = static_cast<double>(s.region_cells);
+}
+BENCHMARK(BM_RoiExtract)->Unit(benchmark::kMicrosecond);
 }  // namespace

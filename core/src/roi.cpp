@@ -9,7 +9,9 @@ namespace {
 constexpr std::uint8_t kFree = 0;
 constexpr std::uint8_t kBoundary = 1;
 constexpr std::uint8_t kRegion = 2;
+constexpr std::uint8_t kClosed = 3;            // free cell the closing blocks for the fill
 constexpr std::uint8_t kTouchesRegion = 0x10;  // boundary cell with a region neighbour
+constexpr std::uint8_t kSeen = 0x20;           // visited by the seed search (cleared after it)
 }  // namespace
 
 RoiExtractor::RoiExtractor(const RoiConfig& config) : config_(config) {
@@ -24,6 +26,7 @@ RoiExtractor::RoiExtractor(const RoiConfig& config) : config_(config) {
   bcount_.resize(n);
   nearest_.resize(n);
   queue_.resize(n);
+  grow_from_.resize(n);
   polygon_.resize(config.max_polygon_vertices);
 }
 
@@ -79,48 +82,8 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
     }
   }
 
-  // Seed: the vehicle's cell, or the nearest free cell if the vehicle sits on a boundary.
-  const int sx = static_cast<int>(std::floor((0.0F - x0_) * inv));
-  const int sy = static_cast<int>(std::floor((0.0F - y0_) * inv));
-  int seed = -1;
-  for (int r = 0; r <= 3 && seed < 0; ++r) {
-    for (int dy = -r; dy <= r && seed < 0; ++dy) {
-      for (int dx = -r; dx <= r; ++dx) {
-        const int x = sx + dx, y = sy + dy;
-        if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
-        if (state_[static_cast<std::size_t>(y * nx_ + x)] == kFree) {
-          seed = y * nx_ + x;
-          break;
-        }
-      }
-    }
-  }
-  if (seed < 0) return stats_;
-  stats_.seeded = true;
-
-  // 4-connected flood fill: a diagonal gap between boundary cells does not leak.
-  std::size_t head = 0, tail = 0;
-  queue_[tail++] = seed;
-  state_[static_cast<std::size_t>(seed)] = kRegion;
-  while (head < tail) {
-    const int c = queue_[head++];
-    ++stats_.region_cells;
-    const int x = c % nx_, y = c / nx_;
-    if (x == 0 || y == 0 || x == nx_ - 1 || y == ny_ - 1) stats_.leaked = true;
-    const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
-    for (const auto& n : nbr) {
-      if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
-      const auto k = static_cast<std::size_t>(n[1] * nx_ + n[0]);
-      if (state_[k] == kBoundary) {
-        state_[k] |= kTouchesRegion;
-      } else if (state_[k] == kFree) {
-        state_[k] = kRegion;
-        queue_[tail++] = static_cast<std::int32_t>(k);
-      }
-    }
-  }
-
   // Nearest boundary cell for every cell: two raster passes propagating candidates (8SSEDT-like).
+  // Before the fill: the closing reads it.
   auto dist2 = [&](int cell, std::int32_t b) {
     const float cx = x0_ + (static_cast<float>(cell % nx_) + 0.5F) * config_.cell;
     const float cy = y0_ + (static_cast<float>(cell / nx_) + 0.5F) * config_.cell;
@@ -135,6 +98,11 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
     std::int32_t& cur = nearest_[static_cast<std::size_t>(c)];
     if (cur < 0 || dist2(c, cand) < dist2(c, cur)) cur = cand;
   };
+  // Closing, first half: a free cell within close_radius of a boundary position blocks the fill,
+  // so a berm line with a gap up to about twice that is a wall to it.
+  const float close = std::max(0.0F, config_.close_radius);
+  const float close2 = close * close;
+  bool closing = close > 0.0F && stats_.boundary_cells > 0;
   if (stats_.boundary_cells > 0) {
     for (int y = 0; y < ny_; ++y) {
       for (int x = 0; x < nx_; ++x) {
@@ -152,6 +120,132 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
         relax(c, x + 1, y + 1);
         relax(c, x, y + 1);
         relax(c, x - 1, y + 1);
+        // nearest_[c] is final here: the backward pass visits c once, after all its inputs.
+        const auto k = static_cast<std::size_t>(c);
+        if (closing && state_[k] == kFree && dist2(c, nearest_[k]) <= close2) state_[k] = kClosed;
+      }
+    }
+  }
+
+  // Seed: the nearest free cell, searched outward from the vehicle without crossing a boundary
+  // line, so that a vehicle next to a berm, whose cells the closing blocks, seeds on its own side
+  // of it. The vehicle sits on the corner of four cells: the search starts from those that are
+  // not boundary cells (a boundary line passing the vehicle leaves these on its side), or from
+  // the boundary cells when all four are, walking off them but never back onto one.
+  const int sx = static_cast<int>(std::floor((0.0F - x0_) * inv));
+  const int sy = static_cast<int>(std::floor((0.0F - y0_) * inv));
+  const int reach = 3 + static_cast<int>(std::ceil(close * inv));  // cells from the vehicle's
+  int seed = -1;
+  int blocked = -1;  // nearest closed cell, the seed when no free cell is near
+  std::size_t head = 0, tail = 0;
+  for (const bool on_boundary : {false, true}) {
+    const int around[4][2] = {{sx, sy}, {sx - 1, sy}, {sx, sy - 1}, {sx - 1, sy - 1}};
+    for (const auto& a : around) {
+      if (a[0] < 0 || a[1] < 0 || a[0] >= nx_ || a[1] >= ny_) continue;
+      const auto k = static_cast<std::size_t>(a[1] * nx_ + a[0]);
+      if ((state_[k] == kBoundary) != on_boundary) continue;
+      state_[k] |= kSeen;
+      queue_[tail++] = static_cast<std::int32_t>(k);
+    }
+    if (tail > 0) break;
+  }
+  while (head < tail) {
+    const int c = queue_[head++];
+    const std::uint8_t st = state_[static_cast<std::size_t>(c)] & 0x0F;
+    if (st == kFree) {
+      seed = c;
+      break;
+    }
+    if (st == kClosed && blocked < 0) blocked = c;
+    const int x = c % nx_, y = c / nx_;
+    const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
+    for (const auto& n : nbr) {
+      if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
+      if (std::abs(n[0] - sx) > reach || std::abs(n[1] - sy) > reach) continue;
+      const auto k = static_cast<std::size_t>(n[1] * nx_ + n[0]);
+      if ((state_[k] & kSeen) != 0) continue;
+      if ((state_[k] & 0x0F) == kBoundary && st != kBoundary) continue;
+      state_[k] |= kSeen;
+      queue_[tail++] = static_cast<std::int32_t>(k);
+    }
+  }
+  for (std::size_t i = 0; i < tail; ++i) {
+    state_[static_cast<std::size_t>(queue_[i])] &= static_cast<std::uint8_t>(~kSeen);
+  }
+  if (seed < 0 && blocked >= 0) {
+    // The road here is narrower than the closing leaves room for: fill without it.
+    seed = blocked;
+    closing = false;
+    stats_.closing_skipped = true;
+  }
+  if (seed < 0) return stats_;
+  stats_.seeded = true;
+
+  // 4-connected flood fill: a diagonal gap between boundary cells does not leak. A closed cell
+  // next to the fill is put aside (from the back of the queue: the two never hold more cells
+  // than the raster) to grow back into once the fill is done.
+  auto reached = [&](int c) {
+    const int x = c % nx_, y = c / nx_;
+    if (x == 0 || x == nx_ - 1) stats_.leaked = true;
+    if (y == 0 || y == ny_ - 1) stats_.leaked = stats_.leaked_sideways = true;
+    ++stats_.region_cells;
+  };
+  head = 0;
+  tail = 0;
+  std::size_t back = queue_.size();
+  queue_[tail++] = seed;
+  state_[static_cast<std::size_t>(seed)] = kRegion;
+  while (head < tail) {
+    const int c = queue_[head++];
+    reached(c);
+    const int x = c % nx_, y = c / nx_;
+    const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
+    for (const auto& n : nbr) {
+      if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
+      const auto k = static_cast<std::size_t>(n[1] * nx_ + n[0]);
+      if (state_[k] == kBoundary) {
+        state_[k] |= kTouchesRegion;
+      } else if (state_[k] == kFree || (state_[k] == kClosed && !closing)) {
+        state_[k] = kRegion;
+        queue_[tail++] = static_cast<std::int32_t>(k);
+      } else if (state_[k] == kClosed) {
+        state_[k] = kRegion;
+        grow_from_[k] = c;
+        queue_[--back] = static_cast<std::int32_t>(k);
+      }
+    }
+  }
+
+  // Closing, second half: grow the region back through closed cells to within close_radius
+  // (+ half a cell: cell centres) of the filled cell each grows from, so it reaches the berm toe
+  // again, while through a closed gap it bulges out by a cell at most rather than leaking.
+  if (closing) {
+    const float grow = close + 0.5F * config_.cell;
+    const float grow2 = grow * grow;
+    // The put-aside cells after the filled ones; tail <= back, so copying forward is safe.
+    std::copy(queue_.begin() + static_cast<std::ptrdiff_t>(back), queue_.end(),
+              queue_.begin() + static_cast<std::ptrdiff_t>(tail));
+    tail += queue_.size() - back;
+    while (head < tail) {
+      const int c = queue_[head++];
+      reached(c);
+      const int from = grow_from_[static_cast<std::size_t>(c)];
+      const int x = c % nx_, y = c / nx_;
+      const int fx = from % nx_, fy = from / nx_;
+      const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
+      for (const auto& n : nbr) {
+        if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
+        const auto k = static_cast<std::size_t>(n[1] * nx_ + n[0]);
+        if (state_[k] == kBoundary) {
+          state_[k] |= kTouchesRegion;
+        } else if (state_[k] == kClosed) {
+          const auto ex = static_cast<float>(n[0] - fx) * config_.cell;
+          const auto ey = static_cast<float>(n[1] - fy) * config_.cell;
+          if (ex * ex + ey * ey > grow2) continue;  // another grown cell may still reach it
+          state_[k] = kRegion;
+          grow_from_[k] = from;
+          queue_[tail++] = static_cast<std::int32_t>(k);
+        }
       }
     }
   }

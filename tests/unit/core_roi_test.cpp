@@ -1,7 +1,9 @@
 // ROI: a road between two berm lines gives a corridor; shrink/grow; a closed pocket; leaks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <span>
 #include <vector>
 
 #include "pitseg/core/roi.hpp"
@@ -16,6 +18,30 @@ std::vector<BoundaryPoint> corridor(float half_width, float x0, float x1) {
     b.push_back({x, -half_width, 0.0F});
   }
   return b;
+}
+
+/// Berm lines at y = left and y = right along x (vehicle frame = map frame at the origin), the
+/// left one missing its points for x in (gap_x0, gap_x1): the survey saw little there.
+std::vector<BoundaryPoint> berms(float left, float right, float gap_x0 = 0.0F,
+                                 float gap_x1 = 0.0F) {
+  std::vector<BoundaryPoint> b;
+  for (float x = -20.0F; x <= 80.0F; x += 0.25F) {
+    if (!(x > gap_x0 && x < gap_x1)) b.push_back({x, left, 0.0F});
+    b.push_back({x, right, 0.0F});
+  }
+  return b;
+}
+
+RoiConfig no_closing() {
+  RoiConfig c;
+  c.close_radius = 0.0F;
+  return c;
+}
+
+float max_abs_y(std::span<const Eigen::Vector2f> poly) {
+  float m = 0.0F;
+  for (const auto& p : poly) m = std::max(m, std::abs(p.y()));
+  return m;
 }
 
 TEST(Roi, CorridorBetweenBerms) {
@@ -94,6 +120,133 @@ TEST(Roi, NoBoundaryMeansTheWholeWindow) {
   EXPECT_EQ(s.region_cells, 60U * 100U);
   EXPECT_TRUE(roi.inside(40.0F, 40.0F));
   EXPECT_TRUE(roi.inside_for_registration(40.0F, 40.0F));
+}
+
+TEST(Roi, GapInABermLineDoesNotLeakSideways) {
+  // A 16 m road whose left berm line misses 3 m of points.
+  const auto b = berms(8.0F, -8.0F, 20.0F, 23.0F);
+  RoiExtractor open(no_closing());
+  const RoiStats s0 = open.extract(b, 0.0, 0.0, 0.0);
+  EXPECT_TRUE(s0.leaked_sideways);  // the defect: the fill runs out through the gap
+  EXPECT_GT(s0.area_m2(1.0F), 2000.0F);
+
+  RoiExtractor roi;
+  const RoiStats s = roi.extract(b, 0.0, 0.0, 0.0);
+  ASSERT_TRUE(s.seeded);
+  EXPECT_FALSE(s.closing_skipped);
+  EXPECT_TRUE(s.leaked);  // the road still runs out ahead and behind
+  EXPECT_FALSE(s.leaked_sideways);
+  EXPECT_NEAR(s.area_m2(1.0F), 60.0F * 15.0F, 10.0F);  // the corridor, a bulge in the gap at most
+  EXPECT_LE(max_abs_y(roi.polygon()), 8.0F + 1.0F);
+  EXPECT_FALSE(roi.inside(21.5F, 10.5F));  // beyond the gap
+  EXPECT_FALSE(roi.inside(21.5F, 30.0F));
+  // Open ends: the region reaches the window's ahead and behind edges along the road.
+  EXPECT_TRUE(roi.inside(49.5F, 0.0F));
+  EXPECT_TRUE(roi.inside(-9.5F, 0.0F));
+  EXPECT_TRUE(roi.inside(49.5F, 7.5F));
+  EXPECT_FALSE(roi.inside(49.5F, 12.0F));
+}
+
+TEST(Roi, FourMetreGapIsClosedWhereverItFallsOnTheRaster) {
+  // The default close_radius is sized for this: 4 m gaps, at any offset to the 1 m cells.
+  RoiExtractor roi;
+  for (float x0 = 20.0F; x0 < 21.0F; x0 += 0.125F) {
+    const RoiStats s = roi.extract(berms(8.0F, -8.0F, x0, x0 + 4.0F), 0.0, 0.0, 0.0);
+    EXPECT_FALSE(s.leaked_sideways) << "gap from x = " << x0;
+    EXPECT_LT(s.area_m2(1.0F), 60.0F * 15.0F + 10.0F) << "gap from x = " << x0;
+  }
+}
+
+TEST(Roi, ClosingKeepsTheBermToe) {
+  // Lines at y = 8 and y = -7.5, so that a point 0.5 m inside either falls in a free 1 m cell.
+  const auto b = berms(8.0F, -7.5F);
+  RoiExtractor open(no_closing());
+  RoiExtractor roi;
+  const RoiStats s0 = open.extract(b, 0.0, 0.0, 0.0);
+  const RoiStats s = roi.extract(b, 0.0, 0.0, 0.0);
+  EXPECT_EQ(s.region_cells, s0.region_cells);  // grown back all the way: the same region
+  for (float x = -9.5F; x < 50.0F; x += 1.0F) {
+    EXPECT_TRUE(roi.inside(x, 7.5F)) << x;
+    EXPECT_TRUE(roi.inside(x, -7.0F)) << x;
+    EXPECT_FALSE(roi.inside(x, 8.5F)) << x;
+  }
+  // The berm lines at 10 degrees to the heading: diagonal on the raster, still the same region.
+  std::vector<BoundaryPoint> r;
+  const float c = std::cos(0.1745F), sn = std::sin(0.1745F);
+  for (const auto& p : b) r.push_back({c * p.x - sn * p.y, sn * p.x + c * p.y, 0.0F});
+  const std::uint32_t cells = roi.extract(r, 0.0, 0.0, 0.0).region_cells;
+  EXPECT_EQ(cells, open.extract(r, 0.0, 0.0, 0.0).region_cells);
+  for (float x = -9.75F; x < 50.0F; x += 0.5F) {
+    for (float y = -49.75F; y < 50.0F; y += 0.5F) {
+      ASSERT_EQ(roi.inside(x, y), open.inside(x, y)) << x << ", " << y;
+    }
+  }
+}
+
+TEST(Roi, NarrowCorridorSeedsAndFills) {
+  // 8 m between the berm lines: the closing leaves a 3 m strip to seed and fill.
+  const auto b = berms(4.0F, -4.0F);
+  RoiExtractor open(no_closing());
+  RoiExtractor roi;
+  const RoiStats s = roi.extract(b, 0.0, 0.0, 0.0);
+  ASSERT_TRUE(s.seeded);
+  EXPECT_FALSE(s.closing_skipped);
+  EXPECT_FALSE(s.leaked_sideways);
+  EXPECT_EQ(s.region_cells, 60U * 7U);
+  EXPECT_EQ(s.region_cells, open.extract(b, 0.0, 0.0, 0.0).region_cells);
+  EXPECT_TRUE(roi.inside(49.5F, 0.0F));
+  EXPECT_TRUE(roi.inside(-9.5F, 0.0F));
+  EXPECT_TRUE(roi.inside(20.0F, 3.5F));
+  EXPECT_FALSE(roi.inside(20.0F, 5.0F));
+}
+
+TEST(Roi, VehicleNextToTheBermSeedsOnItsOwnSide) {
+  // The vehicle 0.7 m from the left line: the closing blocks its cell, and the nearest free
+  // cells past the line (open ground beyond the berm) must not win over those on the road.
+  const auto b = berms(4.0F, -4.0F);
+  RoiExtractor roi;
+  for (const float vy : {3.3F, -3.3F}) {
+    const RoiStats s = roi.extract(b, 0.0, static_cast<double>(vy), 0.0);
+    ASSERT_TRUE(s.seeded) << vy;
+    EXPECT_FALSE(s.closing_skipped) << vy;
+    EXPECT_EQ(s.region_cells, 60U * 7U) << vy;
+    EXPECT_TRUE(roi.inside(20.0F, 0.0F)) << vy;
+    // Beside the vehicle, 1.2 m from the line: a cell the closing blocked, grown back.
+    EXPECT_TRUE(roi.inside(0.0F, 0.85F * vy)) << vy;
+    EXPECT_FALSE(roi.inside(20.0F, 10.0F)) << vy;
+    EXPECT_FALSE(roi.inside(20.0F, -10.0F)) << vy;
+  }
+}
+
+TEST(Roi, RoadNarrowerThanTheClosingIsFilledWithoutIt) {
+  // 4 m between the lines: every free cell is within close_radius of one.
+  const auto b = berms(2.0F, -2.0F);
+  RoiExtractor roi;
+  const RoiStats s = roi.extract(b, 0.0, 0.0, 0.0);
+  ASSERT_TRUE(s.seeded);
+  EXPECT_TRUE(s.closing_skipped);
+  EXPECT_FALSE(s.leaked_sideways);
+  EXPECT_EQ(s.region_cells, 60U * 3U);
+  EXPECT_TRUE(roi.inside(30.0F, 0.5F));
+}
+
+TEST(Roi, GapInAClosedPocketDoesNotLeak) {
+  // The pocket of ClosedPocketDoesNotLeak, its far wall missing 3 m of points.
+  RoiExtractor roi;
+  std::vector<BoundaryPoint> b;
+  for (float t = -5.0F; t <= 20.0F; t += 0.2F) {
+    b.push_back({t, 6.0F, 0.0F});
+    b.push_back({t, -6.0F, 0.0F});
+  }
+  for (float t = -6.0F; t <= 6.0F; t += 0.2F) {
+    b.push_back({-5.0F, t, 0.0F});
+    if (!(t > -1.5F && t < 1.5F)) b.push_back({20.0F, t, 0.0F});
+  }
+  const RoiStats s = roi.extract(b, 0.0, 0.0, 0.0);
+  EXPECT_FALSE(s.leaked);
+  EXPECT_NEAR(s.area_m2(1.0F), 24.0F * 11.0F, 40.0F);
+  EXPECT_FALSE(roi.inside(30.0F, 0.0F));
+  EXPECT_TRUE(roi.inside(19.5F, 4.5F));  // the corner cells are grown back too
 }
 
 }  // namespace

@@ -20,6 +20,14 @@ struct RoiConfig {
   float side = 50.0F;           ///< window to each side
   float boundary_radius = 60.0F;  ///< map boundary points searched within this radius
   float offset = 0.0F;          ///< grow (+) or shrink (−) the ROI, metres
+  /// Closing of the boundary raster before the fill, metres: cells this close to a boundary
+  /// block the fill, so a gap in a berm line up to about 2 × close_radius (at least
+  /// 2 × close_radius − cell, however the gap falls on the raster) does not let the fill out;
+  /// the region then grows back by the same distance to the berm toe. The price: a road
+  /// narrower than about 2 × close_radius + 1.5 cells may break up into pockets on the raster
+  /// when it runs at an angle to the heading (its free strip is too thin to stay 4-connected),
+  /// and the ROI stops a few metres past the vehicle. 0 disables it.
+  float close_radius = 2.5F;
   float registration_shrink = 1.5F;  ///< registration uses the ROI shrunk by this (paper: 1.5 m)
   std::size_t max_boundary_points = 40'000;  ///< bound on the points rasterised per frame
   std::size_t max_polygon_vertices = 4'000;  ///< bound on the traced outline
@@ -29,10 +37,17 @@ struct RoiConfig {
 struct RoiStats {
   std::uint32_t boundary_points = 0;  ///< map boundary points used
   std::uint32_t boundary_cells = 0;
-  std::uint32_t region_cells = 0;     ///< cells reached by the flood fill
+  std::uint32_t region_cells = 0;     ///< cells of the region: the fill and what grew back
   std::uint32_t polygon_vertices = 0;
-  bool leaked = false;   ///< the fill reached the window edge (open road, gap in the berm)
+  bool leaked = false;   ///< the region reached the window edge (open road, gap in the berm)
+  /// The region reached the window's left or right edge: on a road running along the heading,
+  /// a berm gap wider than the closing or no berm on that side (the road running out ahead or
+  /// behind leaks only through those edges).
+  bool leaked_sideways = false;
   bool seeded = false;   ///< a seed cell was found (false: the vehicle sits on boundary cells)
+  /// No free cell near the vehicle once closed (a road narrower than about 2 × close_radius):
+  /// filled without the closing, as if close_radius were 0, so a berm gap can leak.
+  bool closing_skipped = false;
   [[nodiscard]] float area_m2(float cell) const noexcept { return static_cast<float>(region_cells) * cell * cell; }
 };
 
@@ -94,11 +109,12 @@ class RoiExtractor {
   float x0_ = 0, y0_ = 0;        // local coordinates of cell (0, 0)'s corner
   double vx_ = 0, vy_ = 0, c_ = 1, s_ = 0;  // pose of the heading frame
   float fvx_ = 0, fvy_ = 0, fc_ = 1, fs_ = 0, inv_cell_ = 1;  // the same, for the per-point test
-  std::vector<std::uint8_t> state_;    // 0 free, 1 boundary, 2 region
+  std::vector<std::uint8_t> state_;    // 0 free, 1 boundary, 2 region, 3 closed (blocked free)
   std::vector<float> bsum_x_, bsum_y_; // boundary position sums per cell (local frame)
   std::vector<std::uint16_t> bcount_;
   std::vector<std::int32_t> nearest_;  // per cell: nearest boundary cell index (-1 none)
   std::vector<std::int32_t> queue_;
+  std::vector<std::int32_t> grow_from_;  // per grown-back cell: the filled cell it grew from
   std::vector<Eigen::Vector2f> polygon_;
   std::size_t polygon_size_ = 0;
   RoiStats stats_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace pitseg::core {
 
@@ -83,20 +84,32 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
   }
 
   // Nearest boundary cell for every cell: two raster passes propagating candidates (8SSEDT-like).
-  // Before the fill: the closing reads it.
-  auto dist2 = [&](int cell, std::int32_t b) {
-    const float cx = x0_ + (static_cast<float>(cell % nx_) + 0.5F) * config_.cell;
-    const float cy = y0_ + (static_cast<float>(cell / nx_) + 0.5F) * config_.cell;
-    const float ex = cx - bsum_x_[static_cast<std::size_t>(b)];
-    const float ey = cy - bsum_y_[static_cast<std::size_t>(b)];
-    return ex * ex + ey * ey;
-  };
-  auto relax = [&](int c, int x, int y) {
-    if (x < 0 || y < 0 || x >= nx_ || y >= ny_) return;
-    const std::int32_t cand = nearest_[static_cast<std::size_t>(y * nx_ + x)];
-    if (cand < 0) return;
-    std::int32_t& cur = nearest_[static_cast<std::size_t>(c)];
-    if (cur < 0 || dist2(c, cand) < dist2(c, cur)) cur = cand;
+  // Before the fill: the closing reads it. Each cell keeps its centre and its best distance while
+  // its four candidates are tried, returning the distance once settled.
+  auto settle = [&](int x, int y, const int (&from)[4][2]) {
+    const auto c = static_cast<std::size_t>(y * nx_ + x);
+    const float cx = x0_ + (static_cast<float>(x) + 0.5F) * config_.cell;
+    const float cy = y0_ + (static_cast<float>(y) + 0.5F) * config_.cell;
+    auto dist2 = [&](std::int32_t b) {
+      const float ex = cx - bsum_x_[static_cast<std::size_t>(b)];
+      const float ey = cy - bsum_y_[static_cast<std::size_t>(b)];
+      return ex * ex + ey * ey;
+    };
+    std::int32_t best = nearest_[c];
+    float best2 = best >= 0 ? dist2(best) : std::numeric_limits<float>::infinity();
+    for (const auto& o : from) {
+      const int px = x + o[0], py = y + o[1];
+      if (px < 0 || py < 0 || px >= nx_ || py >= ny_) continue;
+      const std::int32_t cand = nearest_[static_cast<std::size_t>(py * nx_ + px)];
+      if (cand < 0 || cand == best) continue;
+      const float d2 = dist2(cand);
+      if (d2 < best2) {
+        best = cand;
+        best2 = d2;
+      }
+    }
+    nearest_[c] = best;
+    return best2;
   };
   // Closing, first half: a free cell within close_radius of a boundary position blocks the fill,
   // so a berm line with a gap up to about twice that is a wall to it.
@@ -104,25 +117,17 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
   const float close2 = close * close;
   bool closing = close > 0.0F && stats_.boundary_cells > 0;
   if (stats_.boundary_cells > 0) {
+    static constexpr int kForward[4][2] = {{-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
+    static constexpr int kBackward[4][2] = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}};
     for (int y = 0; y < ny_; ++y) {
-      for (int x = 0; x < nx_; ++x) {
-        const int c = y * nx_ + x;
-        relax(c, x - 1, y);
-        relax(c, x - 1, y - 1);
-        relax(c, x, y - 1);
-        relax(c, x + 1, y - 1);
-      }
+      for (int x = 0; x < nx_; ++x) (void)settle(x, y, kForward);
     }
     for (int y = ny_ - 1; y >= 0; --y) {
       for (int x = nx_ - 1; x >= 0; --x) {
-        const int c = y * nx_ + x;
-        relax(c, x + 1, y);
-        relax(c, x + 1, y + 1);
-        relax(c, x, y + 1);
-        relax(c, x - 1, y + 1);
-        // nearest_[c] is final here: the backward pass visits c once, after all its inputs.
-        const auto k = static_cast<std::size_t>(c);
-        if (closing && state_[k] == kFree && dist2(c, nearest_[k]) <= close2) state_[k] = kClosed;
+        // Final here: the backward pass settles a cell once, after all its inputs.
+        const float d2 = settle(x, y, kBackward);
+        const auto k = static_cast<std::size_t>(y * nx_ + x);
+        if (closing && state_[k] == kFree && d2 <= close2) state_[k] = kClosed;
       }
     }
   }

@@ -28,7 +28,51 @@ RoiExtractor::RoiExtractor(const RoiConfig& config) : config_(config) {
   nearest_.resize(n);
   queue_.resize(n);
   grow_from_.resize(n);
+  table_label_.resize(n);
+  table_registration_.resize(n);
   polygon_.resize(config.max_polygon_vertices);
+}
+
+// Per cell: is every point of it inside at this offset (1), none (0), or does the offset's circle
+// about the cell's boundary position cross it (kTableMixed: exact() decides per point)? exact()
+// compares a point's distance to one fixed position per cell, so the nearest and farthest points
+// of the cell's square bound it; a millimetre of margin keeps float rounding on the exact side.
+void RoiExtractor::build_table(std::vector<std::uint8_t>& table, float offset) const noexcept {
+  constexpr float kMargin = 1e-3F;
+  const float cell = config_.cell;
+  for (int iy = 0; iy < ny_; ++iy) {
+    for (int ix = 0; ix < nx_; ++ix) {
+      const auto c = static_cast<std::size_t>(iy * nx_ + ix);
+      const std::uint8_t st = state_[c] & 0x0F;
+      const std::int32_t nb = nearest_[c];
+      std::uint8_t v = 0;
+      if (st == kRegion) {
+        v = 1;
+        if (offset < 0.0F && nb >= 0) v = kTableMixed;
+      } else if (offset > 0.0F && nb >= 0 && (state_[static_cast<std::size_t>(nb)] & kTouchesRegion) != 0) {
+        v = kTableMixed;
+      }
+      if (v == kTableMixed) {
+        const float bx = bsum_x_[static_cast<std::size_t>(nb)];
+        const float by = bsum_y_[static_cast<std::size_t>(nb)];
+        const float x0 = x0_ + static_cast<float>(ix) * cell, x1 = x0 + cell;
+        const float y0 = y0_ + static_cast<float>(iy) * cell, y1 = y0 + cell;
+        const float nx = std::max({x0 - bx, 0.0F, bx - x1}), ny = std::max({y0 - by, 0.0F, by - y1});
+        const float fx = std::max(std::abs(x0 - bx), std::abs(x1 - bx));
+        const float fy = std::max(std::abs(y0 - by), std::abs(y1 - by));
+        const float dmin = std::sqrt(nx * nx + ny * ny), dmax = std::sqrt(fx * fx + fy * fy);
+        const float r = std::abs(offset);
+        if (offset < 0.0F) {  // in where the distance is at least r
+          if (dmin >= r + kMargin) v = 1;
+          else if (dmax < r - kMargin) v = 0;
+        } else {  // in where the distance is at most r
+          if (dmax <= r - kMargin) v = 1;
+          else if (dmin > r + kMargin) v = 0;
+        }
+      }
+      table[c] = v;
+    }
+  }
 }
 
 void RoiExtractor::to_local(float mx, float my, float& lx, float& ly) const noexcept {
@@ -183,7 +227,11 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
     closing = false;
     stats_.closing_skipped = true;
   }
-  if (seed < 0) return stats_;
+  if (seed < 0) {
+    build_table(table_label_, config_.offset);
+    build_table(table_registration_, -config_.registration_shrink);
+    return stats_;
+  }
   stats_.seeded = true;
 
   // 4-connected flood fill: a diagonal gap between boundary cells does not leak. A closed cell
@@ -255,6 +303,8 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
     }
   }
   trace_outline();
+  build_table(table_label_, config_.offset);
+  build_table(table_registration_, -config_.registration_shrink);
   return stats_;
 }
 

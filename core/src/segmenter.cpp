@@ -308,7 +308,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   const auto sz = static_cast<float>(lidar_map.z());
   for (std::uint32_t i : s.valid_idx) {
     const float x = s.mx[i], y = s.my[i], z = s.mz[i];
-    const bool in_roi = s.roi_valid && s.roi.inside(x, y);
+    const bool in_roi = s.roi_valid && s.roi.in_roi(x, y);
     std::uint8_t cls = static_cast<std::uint8_t>(LabelClass::kUnclassified);
     const CellRef c = s.map->cell(x, y);
     if (c.has_ground()) {

@@ -249,5 +249,34 @@ TEST(Roi, GapInAClosedPocketDoesNotLeak) {
   EXPECT_TRUE(roi.inside(19.5F, 4.5F));  // the corner cells are grown back too
 }
 
+// The per-cell tables behind in_roi() and inside_for_registration() answer exactly as the
+// distance test inside() does, for every point of a dense sample (cell borders included), with
+// the label offset shrinking, zero and growing, on a rotated, shifted scene with a berm gap.
+TEST(Roi, TablesAnswerAsTheDistanceTest) {
+  for (const float offset : {-1.0F, 0.0F, 0.7F}) {
+    RoiConfig c;
+    c.offset = offset;
+    RoiExtractor roi(c);
+    std::vector<BoundaryPoint> b = berms(9.0F, -7.5F, 20.0F, 23.0F);
+    const float yaw = 0.3F, cy = std::cos(yaw), sy = std::sin(yaw);
+    for (auto& p : b) p = {cy * p.x - sy * p.y + 1000.0F, sy * p.x + cy * p.y - 500.0F, 0.0F};
+    ASSERT_TRUE(roi.extract(b, 1000.0, -500.0, yaw).seeded);
+    std::size_t in_label = 0, in_reg = 0, points = 0;
+    for (float x = -15.0F; x <= 55.0F; x += 0.0625F) {
+      for (float y = -55.0F; y <= 55.0F; y += 0.0625F) {
+        const float mx = cy * x - sy * y + 1000.0F, my = sy * x + cy * y - 500.0F;
+        ++points;
+        const bool l = roi.in_roi(mx, my), r = roi.inside_for_registration(mx, my);
+        ASSERT_EQ(l, roi.inside(mx, my, offset)) << "offset " << offset << " at " << x << ", " << y;
+        ASSERT_EQ(r, roi.inside(mx, my, -c.registration_shrink)) << "at " << x << ", " << y;
+        in_label += l ? 1 : 0;
+        in_reg += r ? 1 : 0;
+      }
+    }
+    EXPECT_GT(in_label, points / 20);
+    EXPECT_LT(in_reg, in_label);
+  }
+}
+
 }  // namespace
 }  // namespace pitseg::core

@@ -62,33 +62,20 @@ class RoiExtractor {
   /// Point (map frame) inside the ROI grown/shrunk by `offset` metres (config().offset by default).
   [[nodiscard]] bool inside(float mx, float my) const noexcept { return inside(mx, my, config_.offset); }
   [[nodiscard]] bool inside(float mx, float my, float offset) const noexcept {
-    const float dx = mx - fvx_, dy = my - fvy_;
-    const float lx = fc_ * dx + fs_ * dy;
-    const float ly = -fs_ * dx + fc_ * dy;
-    const float gx = (lx - x0_) * inv_cell_;
-    const float gy = (ly - y0_) * inv_cell_;
-    if (!(gx >= 0.0F && gy >= 0.0F)) return false;  // also NaN
-    const auto ix = static_cast<int>(gx);
-    const auto iy = static_cast<int>(gy);
-    if (ix >= nx_ || iy >= ny_) return false;
-    const auto c = static_cast<std::size_t>(iy * nx_ + ix);
-    const std::uint8_t st = state_[c] & 0x0F;
-    const std::int32_t nb = nearest_[c];
-    if (st == 2) {  // region
-      if (offset >= 0.0F || nb < 0) return true;
-      const float ex = lx - bsum_x_[static_cast<std::size_t>(nb)];
-      const float ey = ly - bsum_y_[static_cast<std::size_t>(nb)];
-      return ex * ex + ey * ey >= offset * offset;
-    }
-    if (offset <= 0.0F || nb < 0) return false;
-    if ((state_[static_cast<std::size_t>(nb)] & 0x10) == 0) return false;  // touches the region
-    const float ex = lx - bsum_x_[static_cast<std::size_t>(nb)];
-    const float ey = ly - bsum_y_[static_cast<std::size_t>(nb)];
-    return ex * ex + ey * ey <= offset * offset;
+    float lx = 0, ly = 0;
+    const std::int32_t c = cell_of(mx, my, lx, ly);
+    return c >= 0 && exact(static_cast<std::size_t>(c), lx, ly, offset);
   }
-  /// Inside the ROI shrunk by registration_shrink (paper §2.3's 1.5 m).
+  /// inside(mx, my) through a per-cell table extract() builds: a cell wholly inside or outside
+  /// answers from the table; only cells the offset line crosses measure the distance. The same
+  /// answer as inside(), at the cost of one look-up for most points (the per-point test of the
+  /// background pass).
+  [[nodiscard]] bool in_roi(float mx, float my) const noexcept {
+    return lookup(table_label_, mx, my, config_.offset);
+  }
+  /// Inside the ROI shrunk by registration_shrink (paper §2.3's 1.5 m); tabled like in_roi().
   [[nodiscard]] bool inside_for_registration(float mx, float my) const noexcept {
-    return inside(mx, my, -config_.registration_shrink);
+    return lookup(table_registration_, mx, my, -config_.registration_shrink);
   }
 
   /// The ordered outline of the flood-filled region (offset 0), vehicle heading frame
@@ -103,6 +90,46 @@ class RoiExtractor {
  private:
   void to_local(float mx, float my, float& lx, float& ly) const noexcept;
   void trace_outline() noexcept;
+  void build_table(std::vector<std::uint8_t>& table, float offset) const noexcept;
+
+  // Raster cell of a map point (-1: outside the window, or NaN); its heading-frame position.
+  [[nodiscard]] std::int32_t cell_of(float mx, float my, float& lx, float& ly) const noexcept {
+    const float dx = mx - fvx_, dy = my - fvy_;
+    lx = fc_ * dx + fs_ * dy;
+    ly = -fs_ * dx + fc_ * dy;
+    const float gx = (lx - x0_) * inv_cell_;
+    const float gy = (ly - y0_) * inv_cell_;
+    if (!(gx >= 0.0F && gy >= 0.0F)) return -1;  // also NaN
+    const auto ix = static_cast<int>(gx);
+    const auto iy = static_cast<int>(gy);
+    if (ix >= nx_ || iy >= ny_) return -1;
+    return iy * nx_ + ix;
+  }
+  // The ROI test of a point in cell c at heading-frame (lx, ly), grown/shrunk by offset.
+  [[nodiscard]] bool exact(std::size_t c, float lx, float ly, float offset) const noexcept {
+    const std::uint8_t st = state_[c] & 0x0F;
+    const std::int32_t nb = nearest_[c];
+    if (st == 2) {  // region
+      if (offset >= 0.0F || nb < 0) return true;
+      const float ex = lx - bsum_x_[static_cast<std::size_t>(nb)];
+      const float ey = ly - bsum_y_[static_cast<std::size_t>(nb)];
+      return ex * ex + ey * ey >= offset * offset;
+    }
+    if (offset <= 0.0F || nb < 0) return false;
+    if ((state_[static_cast<std::size_t>(nb)] & 0x10) == 0) return false;  // touches the region
+    const float ex = lx - bsum_x_[static_cast<std::size_t>(nb)];
+    const float ey = ly - bsum_y_[static_cast<std::size_t>(nb)];
+    return ex * ex + ey * ey <= offset * offset;
+  }
+  [[nodiscard]] bool lookup(const std::vector<std::uint8_t>& table, float mx, float my,
+                            float offset) const noexcept {
+    float lx = 0, ly = 0;
+    const std::int32_t c = cell_of(mx, my, lx, ly);
+    if (c < 0) return false;
+    const std::uint8_t v = table[static_cast<std::size_t>(c)];
+    return v == kTableMixed ? exact(static_cast<std::size_t>(c), lx, ly, offset) : v != 0;
+  }
+  static constexpr std::uint8_t kTableMixed = 2;  // table entries: 0 out, 1 in, 2 measure
 
   RoiConfig config_;
   int nx_ = 0, ny_ = 0;          // raster size (x forward, y left)
@@ -114,7 +141,8 @@ class RoiExtractor {
   std::vector<std::uint16_t> bcount_;
   std::vector<std::int32_t> nearest_;  // per cell: nearest boundary cell index (-1 none)
   std::vector<std::int32_t> queue_;
-  std::vector<std::int32_t> grow_from_;  // per grown-back cell: the filled cell it grew from
+  std::vector<std::int32_t> grow_from_;
+  std::vector<std::uint8_t> table_label_, table_registration_;  // per cell, see in_roi()  // per grown-back cell: the filled cell it grew from
   std::vector<Eigen::Vector2f> polygon_;
   std::size_t polygon_size_ = 0;
   RoiStats stats_;

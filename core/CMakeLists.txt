@@ -19,3 +19,7 @@ pitseg_library(pitseg_core
 if(PITSEG_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Debug")
   target_compile_options(pitseg_core PRIVATE -O1)
 endif()
+# The per-point loops of the core are its hot path: -O3 (vectorisation, more inlining) there only.
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+  target_compile_options(pitseg_core PRIVATE -O3)
+endif()

@@ -113,6 +113,12 @@ void CoreLoop::process(std::int64_t now) noexcept {
     return;
   }
   Result& r = *s_.results[ri];
+  if (!map_prefetched_ && !poses_.empty()) {
+    // The start-up prefetch has not finished (a slow machine, nav just arrived): finish it now,
+    // so that the first frame sees the map `pitseg run` gives it (every tile near the first pose).
+    map_prefetched_ = true;
+    (void)segmenter_->prefetch_map_at(poses_.oldest().position.x(), poses_.oldest().position.y());
+  }
   const bool covered = nav_covers(f);
   r.frame = pending_;
   r.queue_ns = pending_taken_mono_ - slot.ready_mono_ns;

@@ -51,6 +51,7 @@ TEST(RigYaml, ErrorsNameTheField) {
   expect_error("nav:\n  leap_seconds: 18.5\n", "nav.leap_seconds");
   expect_error("lidar: [1, 2\n", "bad.yaml:");
   expect_error("{[]: 1}\n", "rig: expected a field name");  // fuzz_rig_yaml
+  expect_error("nav:\n  altitude_datum: {a: [0, 90]}\n", "bad.yaml:2: nav.altitude_datum");  // fuzz_rig_yaml
   EXPECT_THROW((void)load_rig("/nonexistent/rig.yaml"), std::runtime_error);
 }
 

@@ -107,6 +107,7 @@ core::Rig parse_rig(const std::string& text, const std::string& name) {
     }
     rig.leap_seconds = static_cast<int>(leap);
     if (const YAML::Node d = n["altitude_datum"]) {
+      if (!d.IsScalar()) fail(name, d, "nav.altitude_datum", "expected ellipsoidal or msl");
       const auto s = d.as<std::string>();
       if (s == "ellipsoidal") {
         rig.altitude_datum = core::AltitudeDatum::kEllipsoidal;

@@ -93,12 +93,13 @@ bool CoreLoop::nav_covers(const core::Frame& f) const noexcept {
   return newest_nav_utc_us_ >= f.meta.last_point_utc_us;
 }
 
-// Nav silent for nav_silent_ms (or never heard since start): a frame is not held for it — the
-// wait would only add nav_wait_ms to every frame's latency while nav is down.
+// Nav silent for nav_silent_ms, or never heard in the first 5 s: a frame is not held for it —
+// the wait would only add nav_wait_ms to every frame's latency while nav is down. (At start-up
+// the first samples may come after the first frames on a slow machine: those frames still wait.)
 bool CoreLoop::nav_silent(std::int64_t now) const noexcept {
   if (s_.cfg.nav.source == config::NavSource::kNone || s_.nav_ended.load(std::memory_order_acquire)) return false;
-  const std::int64_t since = now - (last_nav_mono_ != 0 ? last_nav_mono_ : start_mono_);
-  return since > std::int64_t{s_.cfg.core.nav_silent_ms} * kNsPerMs;
+  if (last_nav_mono_ == 0) return now - start_mono_ > std::int64_t{5000} * kNsPerMs;
+  return now - last_nav_mono_ > std::int64_t{s_.cfg.core.nav_silent_ms} * kNsPerMs;
 }
 
 void CoreLoop::process(std::int64_t now) noexcept {

@@ -281,8 +281,12 @@ TEST(Shm, StoppedReaderDoesNotSlowTheWriter) {
     ShmReader r(name, 60s);
     ShmFrameCopy c;
     int whole = 0, bad = 0;
-    const auto until = std::chrono::steady_clock::now() + 4s;
-    while (std::chrono::steady_clock::now() < until) {
+    // At least 4 s of reading, and until it has read frames after the thaw (the stop itself can
+    // outlast 4 s under a sanitizer on a loaded machine); 60 s at most.
+    const auto start = std::chrono::steady_clock::now();
+    for (;;) {
+      const auto t = std::chrono::steady_clock::now();
+      if (t - start > 60s || (t - start > 4s && whole > 2)) break;
       if (r.read_latest(c) == ShmReadStatus::kOk) {
         if (check_frame(c)) {
           ++whole;

@@ -69,6 +69,10 @@ if(TARGET pitseg)
             --rig ${PROJECT_SOURCE_DIR}/config/rig.yaml --out ${_sim_out} --duration 0.3 --no-progress)
   set_tests_properties(pitseg_sim.short_run PROPERTIES LABELS integration
     PASS_REGULAR_EXPRESSION "survey +[^\n]*: 3 frames, [0-9]+ valid points[^\n]*6 nav epochs, 90 CAN frames.*live +[^\n]*: 3 frames")
+  add_test(NAME pitseg_map.quality_short_survey
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/map_quality.sh $<TARGET_FILE:pitseg> ${PROJECT_SOURCE_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/map_quality)
+  set_tests_properties(pitseg_map.quality_short_survey PROPERTIES LABELS integration)
   add_test(NAME pitseg_sim.bad_scenario
     COMMAND pitseg sim ${PITSEG_TEST_DATA_DIR}/sim/bad_scenario.yaml
             --rig ${PROJECT_SOURCE_DIR}/config/rig.yaml --out ${_sim_out}/bad --no-progress)

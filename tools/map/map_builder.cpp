@@ -440,6 +440,33 @@ void MapBuilder::Impl::boundaries() {
       if (drop) cl.flags |= core::kCellDrop;
     }
   }
+  // Gaps: where the cell next to the toe saw too few structure points (or none rise enough) the
+  // line above breaks for metres, and the ROI's flood fill leaks through. A ground cell whose
+  // neighbour two cells out rises, with no boundary cell next to it, closes such a gap (one row
+  // only: next to an existing boundary cell it would thicken the line).
+  std::vector<Cell*> extra;
+  for (Cell& cl : cells) {
+    if (std::isnan(cl.gz) || (cl.flags & core::kCellBoundary) != 0) continue;
+    bool next_to_boundary = false, rise_beyond = false;
+    for (int dy = -2; dy <= 2 && !next_to_boundary; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+        if (nb == nullptr) continue;
+        if (std::max(std::abs(dx), std::abs(dy)) == 1) {
+          if ((nb->flags & core::kCellBoundary) != 0) {
+            next_to_boundary = true;
+            break;
+          }
+        } else if (std::max(std::abs(dx), std::abs(dy)) == 2 &&
+                   nb->cls != static_cast<std::uint8_t>(core::CellClass::kGround) &&
+                   !std::isnan(nb->zstruct) && nb->zstruct > cl.gz + config.boundary_rise) {
+          rise_beyond = true;
+        }
+      }
+    }
+    if (rise_beyond && !next_to_boundary) extra.push_back(&cl);
+  }
+  for (Cell* cl : extra) cl->flags |= core::kCellBoundary;
 }
 
 void MapBuilder::Impl::fill_holes() {
@@ -595,6 +622,19 @@ void MapBuilder::Impl::make_tiles() {
           ex += dx;
           ey += dy;
           ++k;
+        }
+      }
+      if (k == 0) {  // a gap-filling cell: toward the structure two cells out
+        for (int dy = -2; dy <= 2; ++dy) {
+          for (int dx = -2; dx <= 2; ++dx) {
+            if (std::max(std::abs(dx), std::abs(dy)) != 2) continue;
+            const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+            if (nb == nullptr || nb->cls == static_cast<std::uint8_t>(core::CellClass::kGround)) continue;
+            if (std::isnan(nb->zstruct) || !(nb->zstruct > cl.gz + config.boundary_rise)) continue;
+            ex += dx;
+            ey += dy;
+            ++k;
+          }
         }
       }
       double bx = (static_cast<double>(cl.gx) + 0.5) * c, by = (static_cast<double>(cl.gy) + 0.5) * c;

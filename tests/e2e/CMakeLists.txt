@@ -22,6 +22,8 @@ if(TARGET pitsegd AND TARGET pitseg)
   if(NOT PITSEG_SANITIZE)
     add_test(NAME pitseg_e2e_soak_short
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh ${CMAKE_BINARY_DIR} 20 2)
-    set_tests_properties(pitseg_e2e_soak_short PROPERTIES LABELS e2e TIMEOUT 180)
+    # RUN_SERIAL: "no frame lost at nominal load" — on a 2-core machine, other tests running beside
+    # it are not nominal load (a parallel fuzz replay once cost it a skipped frame at 2x).
+    set_tests_properties(pitseg_e2e_soak_short PROPERTIES LABELS e2e TIMEOUT 180 RUN_SERIAL TRUE)
   endif()
 endif()

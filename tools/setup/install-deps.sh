@@ -9,7 +9,7 @@ packages=(
   libpcap-dev libgeographiclib-dev libcli11-dev libsystemd-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
-  python3 can-utils systemd procps file
+  python3 can-utils systemd procps file adduser
 )
 
 missing=()

@@ -186,6 +186,21 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
   const int reach = 3 + static_cast<int>(std::ceil(close * inv));  // cells from the vehicle's
   int seed = -1;
   int blocked = -1;  // nearest closed cell, the seed when no free cell is near
+  // visit(x, y, index) for each 4-neighbour of cell c inside the window.
+  auto each_neighbour = [&](int c, auto&& visit) {
+    const int x = c % nx_, y = c / nx_;
+    const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
+    for (const auto& n : nbr) {
+      if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
+      visit(n[0], n[1], static_cast<std::size_t>(n[1] * nx_ + n[0]));
+    }
+  };
+  // Both per-cell tables of in_roi() and inside_for_registration(), then the stats.
+  auto finish = [&] {
+    build_table(table_label_, config_.offset);
+    build_table(table_registration_, -config_.registration_shrink);
+    return stats_;
+  };
   std::size_t head = 0, tail = 0;
   for (const bool on_boundary : {false, true}) {
     const int around[4][2] = {{sx, sy}, {sx - 1, sy}, {sx, sy - 1}, {sx - 1, sy - 1}};
@@ -206,17 +221,13 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
       break;
     }
     if (st == kClosed && blocked < 0) blocked = c;
-    const int x = c % nx_, y = c / nx_;
-    const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
-    for (const auto& n : nbr) {
-      if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
-      if (std::abs(n[0] - sx) > reach || std::abs(n[1] - sy) > reach) continue;
-      const auto k = static_cast<std::size_t>(n[1] * nx_ + n[0]);
-      if ((state_[k] & kSeen) != 0) continue;
-      if ((state_[k] & 0x0F) == kBoundary && st != kBoundary) continue;
+    each_neighbour(c, [&](int nx, int ny, std::size_t k) {
+      if (std::abs(nx - sx) > reach || std::abs(ny - sy) > reach) return;
+      if ((state_[k] & kSeen) != 0) return;
+      if ((state_[k] & 0x0F) == kBoundary && st != kBoundary) return;
       state_[k] |= kSeen;
       queue_[tail++] = static_cast<std::int32_t>(k);
-    }
+    });
   }
   for (std::size_t i = 0; i < tail; ++i) {
     state_[static_cast<std::size_t>(queue_[i])] &= static_cast<std::uint8_t>(~kSeen);
@@ -227,11 +238,7 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
     closing = false;
     stats_.closing_skipped = true;
   }
-  if (seed < 0) {
-    build_table(table_label_, config_.offset);
-    build_table(table_registration_, -config_.registration_shrink);
-    return stats_;
-  }
+  if (seed < 0) return finish();
   stats_.seeded = true;
 
   // 4-connected flood fill: a diagonal gap between boundary cells does not leak. A closed cell
@@ -251,11 +258,7 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
   while (head < tail) {
     const int c = queue_[head++];
     reached(c);
-    const int x = c % nx_, y = c / nx_;
-    const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
-    for (const auto& n : nbr) {
-      if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
-      const auto k = static_cast<std::size_t>(n[1] * nx_ + n[0]);
+    each_neighbour(c, [&](int, int, std::size_t k) {
       if (state_[k] == kBoundary) {
         state_[k] |= kTouchesRegion;
       } else if (state_[k] == kFree || (state_[k] == kClosed && !closing)) {
@@ -266,7 +269,7 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
         grow_from_[k] = c;
         queue_[--back] = static_cast<std::int32_t>(k);
       }
-    }
+    });
   }
 
   // Closing, second half: grow the region back through closed cells to within close_radius
@@ -283,29 +286,23 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
       const int c = queue_[head++];
       reached(c);
       const int from = grow_from_[static_cast<std::size_t>(c)];
-      const int x = c % nx_, y = c / nx_;
       const int fx = from % nx_, fy = from / nx_;
-      const int nbr[4][2] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
-      for (const auto& n : nbr) {
-        if (n[0] < 0 || n[1] < 0 || n[0] >= nx_ || n[1] >= ny_) continue;
-        const auto k = static_cast<std::size_t>(n[1] * nx_ + n[0]);
+      each_neighbour(c, [&](int nx, int ny, std::size_t k) {
         if (state_[k] == kBoundary) {
           state_[k] |= kTouchesRegion;
         } else if (state_[k] == kClosed) {
-          const auto ex = static_cast<float>(n[0] - fx) * config_.cell;
-          const auto ey = static_cast<float>(n[1] - fy) * config_.cell;
-          if (ex * ex + ey * ey > grow2) continue;  // another grown cell may still reach it
+          const auto ex = static_cast<float>(nx - fx) * config_.cell;
+          const auto ey = static_cast<float>(ny - fy) * config_.cell;
+          if (ex * ex + ey * ey > grow2) return;  // another grown cell may still reach it
           state_[k] = kRegion;
           grow_from_[k] = from;
           queue_[tail++] = static_cast<std::int32_t>(k);
         }
-      }
+      });
     }
   }
   trace_outline();
-  build_table(table_label_, config_.offset);
-  build_table(table_registration_, -config_.registration_shrink);
-  return stats_;
+  return finish();
 }
 
 void RoiExtractor::trace_outline() noexcept {

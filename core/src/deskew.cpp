@@ -1,6 +1,55 @@
 #include "pitseg/core/deskew.hpp"
 
+#include <algorithm>
+
 namespace pitseg::core {
+
+namespace {
+// out = r * in + t over [begin, end): one straight loop, vectorised (in its own function GCC 12
+// vectorises it; inlined into the packet walk it did not).
+[[gnu::noinline]] void transform_range(const float* __restrict x, const float* __restrict y,
+                                       const float* __restrict z, float* __restrict ox,
+                                       float* __restrict oy, float* __restrict oz,
+                                       std::size_t begin, std::size_t end,
+                                       const Eigen::Isometry3d& t) noexcept {
+  const Eigen::Matrix3f r = t.linear().cast<float>();
+  const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+  const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+  const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+  const auto tx = static_cast<float>(t.translation().x());
+  const auto ty = static_cast<float>(t.translation().y());
+  const auto tz = static_cast<float>(t.translation().z());
+  for (std::size_t i = begin; i < end; ++i) {
+    const float px = x[i], py = y[i], pz = z[i];
+    ox[i] = r00 * px + r01 * py + r02 * pz + tx;
+    oy[i] = r10 * px + r11 * py + r12 * pz + ty;
+    oz[i] = r20 * px + r21 * py + r22 * pz + tz;
+  }
+}
+// The same in place (three distinct arrays, each read and written at the same index).
+[[gnu::noinline]] void transform_in_place(float* __restrict x, float* __restrict y,
+                                          float* __restrict z, std::size_t n,
+                                          const Eigen::Isometry3d& t) noexcept {
+  const Eigen::Matrix3f r = t.linear().cast<float>();
+  const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+  const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+  const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+  const auto tx = static_cast<float>(t.translation().x());
+  const auto ty = static_cast<float>(t.translation().y());
+  const auto tz = static_cast<float>(t.translation().z());
+  for (std::size_t i = 0; i < n; ++i) {
+    const float px = x[i], py = y[i], pz = z[i];
+    x[i] = r00 * px + r01 * py + r02 * pz + tx;
+    y[i] = r10 * px + r11 * py + r12 * pz + ty;
+    z[i] = r20 * px + r21 * py + r22 * pz + tz;
+  }
+}
+}  // namespace
+
+void transform_points(std::span<float> x, std::span<float> y, std::span<float> z, std::size_t n,
+                      const Eigen::Isometry3d& t) noexcept {
+  transform_in_place(x.data(), y.data(), z.data(), std::min({n, x.size(), y.size(), z.size()}), t);
+}
 
 std::uint32_t deskew_to_map(const FrameView& f, std::span<const std::uint32_t> valid,
                             const PoseBuffer& poses, const Eigen::Isometry3d& reference,
@@ -9,34 +58,26 @@ std::uint32_t deskew_to_map(const FrameView& f, std::span<const std::uint32_t> v
   const std::int64_t stamp = f.meta != nullptr ? f.meta->stamp_utc_us : 0;
   const Eigen::Isometry3d ref_lidar = reference * vehicle_from_lidar;
   std::uint32_t without_pose = 0;
-  std::size_t cur_packet = static_cast<std::size_t>(-1);
-  float r00 = 0, r01 = 0, r02 = 0, r10 = 0, r11 = 0, r12 = 0, r20 = 0, r21 = 0, r22 = 0;
-  float tx = 0, ty = 0, tz = 0;
-  for (std::uint32_t i : valid) {
-    const std::size_t packet = i / kPointsPerPacket;
-    if (packet != cur_packet) {
-      cur_packet = packet;
-      Eigen::Isometry3d t = ref_lidar;
-      if (deskew) {
-        const PoseQuery q = poses.at(stamp + f.time_us[i]);
-        if (q.ok()) {
-          t = q.pose * vehicle_from_lidar;
-        } else {
-          ++without_pose;
-        }
+  const std::size_t n = std::min({f.size(), mx.size(), my.size(), mz.size()});
+  // Packet by packet: one pose for the packet (at its first valid point's time), then every point
+  // of the packet in one straight loop; the invalid points among them are transformed too
+  // (cheaper than skipping them, and never read).
+  std::size_t k = 0;
+  while (k < valid.size()) {
+    const std::size_t packet = valid[k] / kPointsPerPacket;
+    const std::size_t begin = packet * kPointsPerPacket;
+    Eigen::Isometry3d t = ref_lidar;
+    if (deskew) {
+      const PoseQuery q = poses.at(stamp + f.time_us[valid[k]]);
+      if (q.ok()) {
+        t = q.pose * vehicle_from_lidar;
+      } else {
+        ++without_pose;
       }
-      const Eigen::Matrix3f r = t.linear().cast<float>();
-      r00 = r(0, 0); r01 = r(0, 1); r02 = r(0, 2);
-      r10 = r(1, 0); r11 = r(1, 1); r12 = r(1, 2);
-      r20 = r(2, 0); r21 = r(2, 1); r22 = r(2, 2);
-      tx = static_cast<float>(t.translation().x());
-      ty = static_cast<float>(t.translation().y());
-      tz = static_cast<float>(t.translation().z());
     }
-    const float x = f.x[i], y = f.y[i], z = f.z[i];
-    mx[i] = r00 * x + r01 * y + r02 * z + tx;
-    my[i] = r10 * x + r11 * y + r12 * z + ty;
-    mz[i] = r20 * x + r21 * y + r22 * z + tz;
+    while (k < valid.size() && valid[k] < begin + kPointsPerPacket) ++k;
+    transform_range(f.x.data(), f.y.data(), f.z.data(), mx.data(), my.data(), mz.data(), begin,
+                    std::min(begin + kPointsPerPacket, n), t);
   }
   return without_pose;
 }

@@ -166,11 +166,12 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
     if (g != nullptr) g->setZero();
     std::size_t u = 0;
     const double cc = 4.685 * static_cast<double>(sc);
+    const PriorMap::Lookup map_at = map.lookup();
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t i = samples_[k];
       const Eigen::Vector3d q =
           rot * Eigen::Vector3f(pts.x[i], pts.y[i], pts.z[i]).cast<double>() + t;
-      const CellRef cell = map.cell(static_cast<float>(q.x()), static_cast<float>(q.y()));
+      const CellRef cell = map_at.cell(static_cast<float>(q.x()), static_cast<float>(q.y()));
       if (!cell.has_ground()) {
         residuals_[k] = std::numeric_limits<float>::quiet_NaN();
         continue;

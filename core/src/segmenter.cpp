@@ -144,14 +144,17 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   s.uncovered_idx.clear();
   s.low_idx.clear();
   s.pending_updates.clear();
+  // Branch-free: write every index, advance only past the valid ones (NaN fails the compares).
+  std::fill(labels.begin(), labels.end(), std::uint8_t{0});
+  s.valid_idx.resize(n);
+  std::size_t nvalid = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    labels[i] = 0;
-    if (f.valid[i] != 0 && std::abs(f.x[i]) < kMaxPointCoordinate &&
-        std::abs(f.y[i]) < kMaxPointCoordinate && std::abs(f.z[i]) < kMaxPointCoordinate) {
-      s.valid_idx.push_back(static_cast<std::uint32_t>(i));
-    }
+    s.valid_idx[nvalid] = static_cast<std::uint32_t>(i);
+    const bool ok = (f.valid[i] != 0) & (std::abs(f.x[i]) < kMaxPointCoordinate) &
+                    (std::abs(f.y[i]) < kMaxPointCoordinate) & (std::abs(f.z[i]) < kMaxPointCoordinate);
+    nvalid += ok ? 1 : 0;
   }
-  for (std::size_t i = n; i < labels.size(); ++i) labels[i] = 0;
+  s.valid_idx.resize(nvalid);
   rep.valid = static_cast<std::uint32_t>(s.valid_idx.size());
 
   // The whole frame to the map-free segmenter (or unclassified when it is disabled).
@@ -207,6 +210,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   const Eigen::Vector3d fwd = q.pose.linear().col(0);
   const double yaw = std::atan2(fwd.y(), fwd.x());
   rep.map_update = s.map->update(pivot.x(), pivot.y());
+  const PriorMap::Lookup map_at = s.map->lookup();  // the window stays put until the next frame
   s.have_pivot = true;
   s.pivot_x = pivot.x();
   s.pivot_y = pivot.y();
@@ -214,7 +218,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   std::uint32_t covered = 0, probed = 0;
   for (std::size_t k = 0; k < s.valid_idx.size(); k += 8, ++probed) {
     const std::uint32_t i = s.valid_idx[k];
-    if (s.map->cell(s.mx[i], s.my[i]).cell_class() != CellClass::kUnknown) ++covered;
+    if (map_at.cell(s.mx[i], s.my[i]).cell_class() != CellClass::kUnknown) ++covered;
   }
   const std::int64_t t2 = s.now();
   rep.times.map = t2 - t1;
@@ -255,7 +259,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
         const float dx = s.mx[i] - vx, dy = s.my[i] - vy;
         if (dx * dx + dy * dy > r2) continue;
       }
-      const CellRef c = s.map->cell(s.mx[i], s.my[i]);
+      const CellRef c = map_at.cell(s.mx[i], s.my[i]);
       if (!c.has_ground()) continue;
       if (std::abs(s.mz[i] - c.ground_at(s.mx[i], s.my[i])) > gate) continue;
       s.ground_cand.push_back(i);
@@ -271,21 +275,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     }
     corr = rep.registration.correction;
     rep.pose = corr * q.pose;
-    if (!corr.isApprox(Eigen::Isometry3d::Identity())) {
-      // Plain scalar code: Eigen's fixed-size product is not inlined at -O2 and cost a call per
-      // point here.
-      const Eigen::Matrix3f r = corr.linear().cast<float>();
-      const Eigen::Vector3f tr = corr.translation().cast<float>();
-      const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2), r10 = r(1, 0), r11 = r(1, 1),
-                  r12 = r(1, 2), r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
-      const float o0 = tr.x(), o1 = tr.y(), o2 = tr.z();
-      for (std::uint32_t i : s.valid_idx) {
-        const float x = s.mx[i], y = s.my[i], z = s.mz[i];
-        s.mx[i] = r00 * x + r01 * y + r02 * z + o0;
-        s.my[i] = r10 * x + r11 * y + r12 * z + o1;
-        s.mz[i] = r20 * x + r21 * y + r22 * z + o2;
-      }
-    }
+    if (!corr.isApprox(Eigen::Isometry3d::Identity())) transform_points(s.mx, s.my, s.mz, n, corr);
   }
   const std::int64_t t4 = s.now();
   rep.times.registration = t4 - t3;
@@ -310,7 +300,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     const float x = s.mx[i], y = s.my[i], z = s.mz[i];
     const bool in_roi = s.roi_valid && s.roi.in_roi(x, y);
     std::uint8_t cls = static_cast<std::uint8_t>(LabelClass::kUnclassified);
-    const CellRef c = s.map->cell(x, y);
+    const CellRef c = map_at.cell(x, y);
     if (c.has_ground()) {
       const float dxh = x - sx, dyh = y - sy, dzh = z - sz;
       const float dh2 = dxh * dxh + dyh * dyh;
@@ -355,7 +345,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     bool near_obstacle = false;
     for (int dy = -1; dy <= 1 && !near_obstacle; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
-        const CellRef c = s.map->cell(s.mx[i] + static_cast<float>(dx) * cell_size,
+        const CellRef c = map_at.cell(s.mx[i] + static_cast<float>(dx) * cell_size,
                                       s.my[i] + static_cast<float>(dy) * cell_size);
         if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) {
           near_obstacle = true;
@@ -366,7 +356,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     if (!near_obstacle) continue;
     {
       // The point is part of an obstacle: its cell is not background this frame.
-      const CellRef own = s.map->cell(s.mx[i], s.my[i]);
+      const CellRef own = map_at.cell(s.mx[i], s.my[i]);
       if (own.loaded()) own.rt().obstacle_stamp = s.frame_counter;
     }
     labels[i] = static_cast<std::uint8_t>(static_cast<std::uint8_t>(LabelClass::kNonGround) | (labels[i] & kLabelRoiBit));
@@ -413,7 +403,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       auto consider = [&](int dx, int dy) {
         const int d2 = dx * dx + dy * dy;
         if (d2 >= best_d2) return;
-        const CellRef c = s.map->cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size);
+        const CellRef c = map_at.cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size);
         if (c.has_ground()) {
           best = c;
           best_d2 = d2;

@@ -29,6 +29,7 @@ PriorMap::PriorMap(MapMetadata meta, TileLoader& loader, const PriorMapConfig& c
   tile_mask_ = (std::int64_t{1} << tile_shift_) - 1;
   window_n_ = static_cast<std::int64_t>(std::max<std::size_t>(config.window_tiles, 1));
   scratch_.resize(window_.size());
+  resident_.resize(window_.size());
   wants_.reserve(window_.size());
   present_sorted_ = meta_.tiles;
   std::sort(present_sorted_.begin(), present_sorted_.end(), key_less);
@@ -54,6 +55,19 @@ MapUpdate PriorMap::load_all_near(double x, double y) {
 }
 
 MapUpdate PriorMap::refresh(double x, double y, std::size_t budget) {
+  const MapUpdate u = refresh_window(x, y, budget);
+  rebuild_resident();
+  return u;
+}
+
+void PriorMap::rebuild_resident() noexcept {
+  for (std::size_t i = 0; i < window_.size(); ++i) {
+    const Slot& sl = window_[i];
+    resident_[i] = sl.used ? Resident{sl.tile.get(), sl.tile->runtime.data()} : Resident{};
+  }
+}
+
+MapUpdate PriorMap::refresh_window(double x, double y, std::size_t budget) {
   MapUpdate u;
   // Tile keys are 32-bit: a position this far out (or not a number) is off every map, and the
   // window arithmetic below stays far from overflow.

@@ -59,11 +59,12 @@ struct PriorMapConfig {
 /// A cell as the runtime sees it.
 struct CellRef {
   MapTile* tile = nullptr;
+  RuntimeCell* cell = nullptr;  ///< &tile->runtime[index]
   std::uint32_t index = 0;
   float cx = 0, cy = 0;  ///< cell centre, map frame
   [[nodiscard]] bool loaded() const noexcept { return tile != nullptr; }
   /// The cell's packed runtime layers. Only when loaded().
-  [[nodiscard]] RuntimeCell& rt() const noexcept { return tile->runtime[index]; }
+  [[nodiscard]] RuntimeCell& rt() const noexcept { return *cell; }
   [[nodiscard]] CellClass cell_class() const noexcept {
     return tile ? static_cast<CellClass>(rt().cell_class) : CellClass::kUnknown;
   }
@@ -87,6 +88,13 @@ struct MapUpdate {
 /// Not thread-safe. Look-ups never allocate; update() allocates only when it loads a tile.
 /// The constructor throws std::invalid_argument unless tile_cells is a power of two.
 class PriorMap {
+  // The look-up's view of the window: tile and runtime layer per slot, nullptr where empty
+  // (two dependent loads fewer per query than going through the slot and the tile's vector).
+  struct Resident {
+    MapTile* tile = nullptr;
+    RuntimeCell* runtime = nullptr;
+  };
+
  public:
   PriorMap(MapMetadata meta, TileLoader& loader, const PriorMapConfig& config = {});
 
@@ -99,31 +107,57 @@ class PriorMap {
   MapUpdate load_all_near(double x, double y);
 
   /// The cell containing map point (x, y); tile == nullptr when not loaded / outside the map.
-  /// O(1), inline: the hot path calls it for every point.
-  [[nodiscard]] CellRef cell(float x, float y) const noexcept {
-    const float fx = x * inv_cell_;
-    const float fy = y * inv_cell_;
-    if (!(std::abs(fx) < 1e9F && std::abs(fy) < 1e9F)) return {};  // also rejects NaN
-    auto floor_int = [](float v) {
-      auto i = static_cast<std::int64_t>(v);
-      return static_cast<float>(i) > v ? i - 1 : i;
-    };
-    return cell_at_index(floor_int(fx), floor_int(fy));
-  }
+  /// O(1), inline. A loop over many points should take a lookup() once and query that.
+  [[nodiscard]] CellRef cell(float x, float y) const noexcept { return lookup().cell(x, y); }
   /// Cell by global cell coordinates (floor(x / cell_size)).
   [[nodiscard]] CellRef cell_at_index(std::int64_t gx, std::int64_t gy) const noexcept {
-    CellRef r;
-    // tile_cells is a power of two: shifts are floor divisions, also for negative cells.
-    const std::int64_t ix = (gx >> tile_shift_) - wx0_;
-    const std::int64_t iy = (gy >> tile_shift_) - wy0_;
-    if (ix < 0 || iy < 0 || ix >= window_n_ || iy >= window_n_) return r;
-    const Slot& s = window_[static_cast<std::size_t>(iy * window_n_ + ix)];
-    if (!s.used) return r;
-    r.tile = s.tile.get();
-    r.index = static_cast<std::uint32_t>(((gy & tile_mask_) << tile_shift_) | (gx & tile_mask_));
-    r.cx = (static_cast<float>(gx) + 0.5F) * cell_size_;
-    r.cy = (static_cast<float>(gy) + 0.5F) * cell_size_;
-    return r;
+    return lookup().cell_at_index(gx, gy);
+  }
+
+  /// The window's geometry by value, for a hot loop: its members stay in registers where the
+  /// loop's own stores (to the cells it looks up) would make the compiler reload the map's.
+  /// Valid until the next update(); cells may be written through it.
+  struct Lookup {
+    const Resident* resident;
+    float inv_cell, cell_size;
+    std::int32_t shift, mask, wx0, wy0;
+    std::uint32_t n;
+    [[nodiscard]] [[gnu::always_inline]] CellRef cell(float x, float y) const noexcept {
+      const float fx = x * inv_cell;
+      const float fy = y * inv_cell;
+      // Far beyond any window (and NaN): out. Inside, cells fit 32 bits with room to spare.
+      if (!(std::abs(fx) < 1e9F && std::abs(fy) < 1e9F)) return {};
+      auto floor_int = [](float v) {
+        const auto i = static_cast<std::int32_t>(v);
+        return static_cast<float>(i) > v ? i - 1 : i;
+      };
+      return at(floor_int(fx), floor_int(fy));
+    }
+    [[nodiscard]] CellRef cell_at_index(std::int64_t gx, std::int64_t gy) const noexcept {
+      constexpr std::int64_t kLimit = std::int64_t{1} << 30;
+      if (!(gx > -kLimit && gx < kLimit && gy > -kLimit && gy < kLimit)) return {};
+      return at(static_cast<std::int32_t>(gx), static_cast<std::int32_t>(gy));
+    }
+    [[nodiscard]] [[gnu::always_inline]] CellRef at(std::int32_t gx, std::int32_t gy) const noexcept {
+      CellRef r;
+      // tile_cells is a power of two: shifts are floor divisions, also for negative cells. One
+      // unsigned compare per axis checks both window bounds.
+      const auto ix = static_cast<std::uint32_t>((gx >> shift) - wx0);
+      const auto iy = static_cast<std::uint32_t>((gy >> shift) - wy0);
+      if (ix >= n || iy >= n) return r;
+      const Resident& t = resident[iy * n + ix];
+      if (t.tile == nullptr) return r;
+      r.tile = t.tile;
+      r.index = static_cast<std::uint32_t>(((gy & mask) << shift) | (gx & mask));
+      r.cell = t.runtime + r.index;
+      r.cx = (static_cast<float>(gx) + 0.5F) * cell_size;
+      r.cy = (static_cast<float>(gy) + 0.5F) * cell_size;
+      return r;
+    }
+  };
+  [[nodiscard]] Lookup lookup() const noexcept {
+    return {resident_.data(), inv_cell_, cell_size_, static_cast<std::int32_t>(tile_shift_),
+            static_cast<std::int32_t>(tile_mask_), wx0_, wy0_, static_cast<std::uint32_t>(window_n_)};
   }
 
   /// Appends boundary points within radius of (x, y) to out, up to out's capacity.
@@ -143,6 +177,8 @@ class PriorMap {
   };
   [[nodiscard]] Slot* slot(TileKey k) const noexcept;
   MapUpdate refresh(double x, double y, std::size_t budget);
+  MapUpdate refresh_window(double x, double y, std::size_t budget);
+  void rebuild_resident() noexcept;
 
   MapMetadata meta_;
   TileLoader& loader_;
@@ -156,6 +192,7 @@ class PriorMap {
   };
   std::vector<Slot> window_;  // window_tiles², indexed by (tx - wx0, ty - wy0)
   std::vector<Slot> scratch_;  // same size, reused when re-centring (no allocation)
+  std::vector<Resident> resident_;  // same size, rebuilt after every refresh
   std::vector<Want> wants_;
   std::int32_t wx0_ = 0, wy0_ = 0;
   std::size_t loaded_count_ = 0;

@@ -1,7 +1,9 @@
 // The segmentation core on a 78,750-point frame, one thread (budget: median <= 2 ms, p99 <= 5 ms).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <vector>
 
 #include "core_fixture.hpp"
 
@@ -24,6 +26,9 @@ void run(benchmark::State& state, const core::SegmenterConfig& cfg) {
   core::PriorMap map(fx.meta, fx.store, mc);
   core::Segmenter seg(cfg, fx.rig, &map, &steady_ns);
   core::StageTimes sum;
+  // Every frame's own time, for the budget's percentiles (the benchmark's time is a mean).
+  std::vector<std::int64_t> totals;
+  totals.reserve(1 << 20);
   {
     const core::FrameReport r0 = seg.segment(fx.frame.view(), fx.nav, fx.labels);
     state.SetLabel(std::string(core::to_string(r0.fallback)) + " reg " +
@@ -37,6 +42,15 @@ void run(benchmark::State& state, const core::SegmenterConfig& cfg) {
     sum.roi += r.times.roi;
     sum.registration += r.times.registration;
     sum.background += r.times.background;
+    if (totals.size() < totals.capacity()) totals.push_back(r.times.total);
+  }
+  if (!totals.empty()) {
+    std::sort(totals.begin(), totals.end());
+    const auto pct = [&](double p) {
+      return static_cast<double>(totals[static_cast<std::size_t>(p * static_cast<double>(totals.size() - 1))]) / 1e3;
+    };
+    state.counters["p50_us"] = pct(0.50);
+    state.counters["p99_us"] = pct(0.99);
   }
   const double n = static_cast<double>(state.iterations()) * 1e3;
   state.counters["deskew_us"] = static_cast<double>(sum.deskew) / n;
@@ -48,6 +62,14 @@ void run(benchmark::State& state, const core::SegmenterConfig& cfg) {
 
 void BM_FullFrame(benchmark::State& state) { run(state, core::SegmenterConfig{}); }
 BENCHMARK(BM_FullFrame)->Unit(benchmark::kMillisecond);
+
+// The map frozen (no online update): what the update costs.
+void BM_FullFrameFrozenMap(benchmark::State& state) {
+  core::SegmenterConfig c;
+  c.background.frozen = true;
+  run(state, c);
+}
+BENCHMARK(BM_FullFrameFrozenMap)->Unit(benchmark::kMillisecond);
 
 void BM_BackgroundOnly(benchmark::State& state) {
   core::SegmenterConfig c;

@@ -478,27 +478,60 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     }
   };
   auto cost_at = [&](const Eigen::Vector3d& v, Eigen::Matrix3d* h, Eigen::Vector3d* g) {
-    const Eigen::Matrix3d rz = Eigen::AngleAxisd(v[2], Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    Eigen::Matrix3d drz;
-    drz << -std::sin(v[2]), -std::cos(v[2]), 0, std::cos(v[2]), -std::sin(v[2]), 0, 0, 0, 0;
     double cost = 0.0, wsum = 0.0;
     if (h != nullptr) h->setZero();
     if (g != nullptr) g->setZero();
-    const Eigen::Matrix3d floor = Eigen::Matrix3d::Identity() * config_.covariance_floor;
+    const double fl = config_.covariance_floor;
+    const double c = std::cos(v[2]), sn = std::sin(v[2]);
+    const double cc2 = c * c, ss2 = sn * sn, cs = c * sn;
     for (const Pair& p : pairs_) {
+      // Written out for a rotation about z and symmetric covariances: the same terms as
+      // (c_s + Rz c_g Rzᵀ + floor)⁻¹ and Jᵀ M J with Eigen's general 3×3 products, in a third
+      // of the arithmetic (this loop runs for every pair at every step).
       const Eigen::Vector3d d = p.mu_g - pivot;
-      const Eigen::Vector3d e = p.mu_s - (rz * d + pivot + Eigen::Vector3d(v[0], v[1], 0));
-      const Eigen::Matrix3d m = (p.c_s + rz * p.c_g * rz.transpose() + floor).inverse();
-      cost += p.n * e.dot(m * e);
+      const double rdx = c * d.x() - sn * d.y(), rdy = sn * d.x() + c * d.y();
+      const double e0 = p.mu_s.x() - (rdx + pivot.x() + v[0]);
+      const double e1 = p.mu_s.y() - (rdy + pivot.y() + v[1]);
+      const double e2 = p.mu_s.z() - (d.z() + pivot.z());
+      const Eigen::Matrix3d& g3 = p.c_g;
+      const Eigen::Matrix3d& s3 = p.c_s;
+      const double a00 = s3(0, 0) + fl + cc2 * g3(0, 0) - 2.0 * cs * g3(0, 1) + ss2 * g3(1, 1);
+      const double a11 = s3(1, 1) + fl + ss2 * g3(0, 0) + 2.0 * cs * g3(0, 1) + cc2 * g3(1, 1);
+      const double a01 = s3(0, 1) + cs * (g3(0, 0) - g3(1, 1)) + (cc2 - ss2) * g3(0, 1);
+      const double a02 = s3(0, 2) + c * g3(0, 2) - sn * g3(1, 2);
+      const double a12 = s3(1, 2) + sn * g3(0, 2) + c * g3(1, 2);
+      const double a22 = s3(2, 2) + fl + g3(2, 2);
+      // Symmetric inverse by cofactors.
+      const double k00 = a11 * a22 - a12 * a12, k01 = a02 * a12 - a01 * a22, k02 = a01 * a12 - a02 * a11;
+      const double k11 = a00 * a22 - a02 * a02, k12 = a01 * a02 - a00 * a12, k22 = a00 * a11 - a01 * a01;
+      const double det = a00 * k00 + a01 * k01 + a02 * k02;
+      const double id = 1.0 / det;
+      const double m00 = k00 * id, m01 = k01 * id, m02 = k02 * id, m11 = k11 * id, m12 = k12 * id,
+                   m22 = k22 * id;
+      const double me0 = m00 * e0 + m01 * e1 + m02 * e2;
+      const double me1 = m01 * e0 + m11 * e1 + m12 * e2;
+      const double me2 = m02 * e0 + m12 * e1 + m22 * e2;
+      cost += p.n * (e0 * me0 + e1 * me1 + e2 * me2);
       wsum += p.n;
       if (h != nullptr) {
-        Eigen::Matrix3d j;
-        j.col(0) = -Eigen::Vector3d::UnitX();
-        j.col(1) = -Eigen::Vector3d::UnitY();
-        j.col(2) = -(drz * d);
-        *h += p.n * j.transpose() * m * j;
-        *g += p.n * j.transpose() * m * e;
+        // J = [-x̂, -ŷ, -w] with w = dRz/dyaw · d (no z part).
+        const double w0 = -sn * d.x() - c * d.y(), w1 = c * d.x() - sn * d.y();
+        const double mw0 = m00 * w0 + m01 * w1, mw1 = m01 * w0 + m11 * w1;
+        (*h)(0, 0) += p.n * m00;
+        (*h)(0, 1) += p.n * m01;
+        (*h)(1, 1) += p.n * m11;
+        (*h)(0, 2) += p.n * mw0;
+        (*h)(1, 2) += p.n * mw1;
+        (*h)(2, 2) += p.n * (w0 * mw0 + w1 * mw1);
+        (*g)[0] -= p.n * me0;
+        (*g)[1] -= p.n * me1;
+        (*g)[2] -= p.n * (w0 * me0 + w1 * me1);
       }
+    }
+    if (h != nullptr) {
+      (*h)(1, 0) = (*h)(0, 1);
+      (*h)(2, 0) = (*h)(0, 2);
+      (*h)(2, 1) = (*h)(1, 2);
     }
     const Eigen::Vector3d tot = prior_ + v;  // the prior acts on the total correction
     cost += tot[0] * tot[0] * sxy2 + tot[1] * tot[1] * sxy2 + tot[2] * tot[2] * syaw2;

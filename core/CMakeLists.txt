@@ -12,7 +12,7 @@ pitseg_library(pitseg_core
     src/registration.cpp
     src/segmenter.cpp
   PUBLIC_DEPS Eigen3::Eigen
-  PRIVATE_DEPS Boost::boost)
+  PRIVATE_DEPS ZLIB::ZLIB)
 # In the unoptimised sanitizer build the core alone is compiled at -O1: at -O0 its Eigen code took
 # ~1 s a frame under ASan, so the real-time daemon tests could not hold 10 Hz; -O1 everywhere
 # nearly doubled the sanitizer build's compile time.

@@ -10,6 +10,9 @@ namespace {
 
 std::int64_t steady_clock_ns() noexcept { return mono_ns(); }
 
+// Longest the start-up tile prefetch runs in one go (see drain_nav()).
+constexpr std::int64_t kStartupSliceNs = 20 * kNsPerMs;
+
 // Degraded states a frame's report shows.
 std::uint32_t frame_flags(const core::FrameReport& r, const core::FrameMeta& m, bool have_map) noexcept {
   std::uint32_t f = 0;
@@ -65,12 +68,18 @@ void CoreLoop::drain_nav(std::int64_t now) noexcept {
     (void)poses_.push(e.pose);
   }
   if (!map_prefetched_ && !poses_.empty()) {
-    // Start-up: the tiles around the first pose before the first frames need them, a few per
-    // nav sample (~6 ms a tile) so that the loop's ticks and a frame arriving meanwhile wait
-    // little, not for the whole window.
-    const core::MapUpdate u = segmenter_->prefetch_map_at(
-        poses_.oldest().position.x(), poses_.oldest().position.y(), segmenter_->config().map_prefetch_tiles);
-    map_prefetched_ = u.pending == 0 || any_frame_;
+    // Start-up: the tiles around the first pose before the first frame needs them. The loop has
+    // nothing else to do yet, so it loads tile after tile (~1 ms each) until the window is in,
+    // a frame is waiting, or kStartupSliceNs has passed (the next tick is due: ticks, heartbeat
+    // and a frame arriving meanwhile wait at most that long). Whatever is left, the first frame
+    // loads (process()).
+    const std::int64_t until = mono_ns() + kStartupSliceNs;
+    const double x = poses_.oldest().position.x(), y = poses_.oldest().position.y();
+    while (!map_prefetched_) {
+      const core::MapUpdate u = segmenter_->prefetch_map_at(x, y, 1);
+      map_prefetched_ = u.pending == 0 || any_frame_;
+      if (have_pending_ || !s_.ready.empty() || mono_ns() >= until) break;
+    }
   }
 }
 

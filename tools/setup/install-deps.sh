@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libpcl-dev libopencv-dev libboost-all-dev libyaml-cpp-dev libspdlog-dev libeigen3-dev
-  libpcap-dev libgeographiclib-dev libcli11-dev libsystemd-dev
+  libpcap-dev zlib1g-dev libgeographiclib-dev libcli11-dev libsystemd-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
   python3 can-utils systemd procps file adduser

@@ -1,7 +1,9 @@
 #include "pitseg/core/map/tile.hpp"
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <bit>
-#include <boost/crc.hpp>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -81,10 +83,17 @@ std::size_t payload_size(std::size_t cells, std::size_t boundary) {
   return cells * (4 * 4 + 2 * 2 + 2 * 4 + 2 + 9 * 4) + boundary * sizeof(BoundaryPoint);
 }
 
-std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
-  boost::crc_32_type crc;
-  crc.process_bytes(bytes.data(), bytes.size());
-  return crc.checksum();
+std::uint32_t tile_crc(std::span<const std::uint8_t> bytes) {
+  // zlib's CRC-32 (the same polynomial and result as boost::crc_32_type, which the format was
+  // written with) at ~9x the speed: it was most of a tile's load time.
+  uLong crc = ::crc32(0L, Z_NULL, 0);
+  std::size_t off = 0;
+  while (off < bytes.size()) {
+    const auto chunk = static_cast<uInt>(std::min<std::size_t>(bytes.size() - off, 1U << 30));
+    crc = ::crc32(crc, bytes.data() + off, chunk);
+    off += chunk;
+  }
+  return static_cast<std::uint32_t>(crc);
 }
 
 }  // namespace
@@ -115,7 +124,7 @@ std::vector<std::uint8_t> encode_tile(const MapTile& t) {
   put_scalar(h + 20, t.cell_size);
   put_scalar(h + 24, static_cast<std::uint32_t>(t.boundary.size()));
   put_scalar(h + 32, payload);
-  put_scalar(h + 40, crc32(std::span<const std::uint8_t>(out).subspan(kTileHeaderSize)));
+  put_scalar(h + 40, tile_crc(std::span<const std::uint8_t>(out).subspan(kTileHeaderSize)));
   return out;
 }
 
@@ -139,7 +148,7 @@ std::string decode_tile(std::span<const std::uint8_t> bytes, MapTile& t) {
   if (nb > 10'000'000 || payload != payload_size(n, nb)) return "inconsistent tile header sizes";
   if (bytes.size() < kTileHeaderSize + payload) return "truncated tile (payload cut short)";
   std::span<const std::uint8_t> in = bytes.subspan(kTileHeaderSize, payload);
-  if (crc32(in) != get_scalar<std::uint32_t>(h + 40)) return "tile CRC mismatch (corrupt)";
+  if (tile_crc(in) != get_scalar<std::uint32_t>(h + 40)) return "tile CRC mismatch (corrupt)";
   t.key = {get_scalar<std::int32_t>(h + 8), get_scalar<std::int32_t>(h + 12)};
   t.cells = cells;
   t.cell_size = cell_size;

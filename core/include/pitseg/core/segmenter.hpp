@@ -68,7 +68,7 @@ struct SegmenterConfig {
   /// Points off the map below that fraction are judged against the nearest mapped ground within
   /// this distance (its plane extrapolated, with a wider threshold); else unclassified.
   float extrapolate_radius = 4.0F;
-  /// Tiles prefetch_map() loads at most per call (between frames; ~6 ms each: two stay within
+  /// Tiles prefetch_map() loads at most per call (between frames; ~1 ms each: two stay well within
   /// the daemon's 20 ms tick tolerance).
   std::size_t map_prefetch_tiles = 2;
   RoiConfig roi;

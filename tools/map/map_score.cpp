@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -65,12 +66,20 @@ double distance_to(const std::vector<Polyline>& edges, double x, double y) {
 }  // namespace
 
 MapScore score_map(const std::string& folder, const config::MapFolderInfo& info, const std::string& truth_dir,
-                   double near, const std::string& png) {
+                   double near, const std::string& png, const std::string& csv) {
   struct Mark {
     double x, y;
     int kind;  // 0 right ground, 1 right non-ground, 2 ground as non-ground, 3 non-ground as ground
   };
   std::vector<Mark> marks;
+  std::ofstream rows;
+  if (!csv.empty()) {
+    rows.open(csv);
+    if (!rows) throw std::runtime_error(csv + ": cannot create");
+    rows << "x,y,kind,truth_class,truth_semantic,truth_z,truth_slope_deg,edge_dist,map_class,map_flags,count,"
+            "ground_count,ground_z,z_min,z_max\n";
+  }
+  static constexpr const char* kKinds[4] = {"ground", "nonground", "ground_as_nonground", "nonground_as_ground"};
   const sim::TruthRaster truth = sim::TruthRaster::read((fs::path(truth_dir) / "topdown.raster").string());
   const std::vector<Polyline> edges = read_edges((fs::path(truth_dir) / "road_boundary.csv").string());
   MapScore s;
@@ -108,6 +117,30 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
           kind = 3;
         }
         if (!png.empty()) marks.push_back({x, y, kind});
+        if (rows.is_open()) {
+          const std::uint8_t tl_full = truth.label_at(x, y);
+          std::size_t ti = 0, tj = 0;
+          double tz = std::numeric_limits<double>::quiet_NaN(), slope = tz;
+          unsigned sem = 0;
+          if (truth.cell_of(x, y, ti, tj)) {
+            tz = truth.z(ti, tj);
+            sem = truth.semantic(ti, tj);
+            // Central differences of the truth heights (one cell either side where there is one).
+            auto zat = [&](std::size_t ci, std::size_t cj) {
+              return ci < truth.width() && cj < truth.height() ? double{truth.z(ci, cj)}
+                                                            : std::numeric_limits<double>::quiet_NaN();
+            };
+            const double gx = (zat(ti + 1, tj) - zat(ti - 1, tj)) / (2.0 * truth.cell());
+            const double gy = (zat(ti, tj + 1) - zat(ti, tj - 1)) / (2.0 * truth.cell());
+            slope = std::atan(std::hypot(gx, gy)) * 180.0 / 3.14159265358979323846;
+          }
+          char line[512];
+          std::snprintf(line, sizeof line, "%.2f,%.2f,%s,%u,%u,%.3f,%.1f,%.2f,%u,%u,%u,%u,%.3f,%.3f,%.3f\n", x, y,
+                        kKinds[kind], unsigned{tl_full}, sem, tz, slope, distance_to(edges, x, y),
+                        unsigned{t.cell_class[i]}, unsigned{t.flags[i]}, unsigned{t.count[i]},
+                        unsigned{t.ground_count[i]}, double{t.ground_z[i]}, double{t.z_min[i]}, double{t.z_max[i]});
+          rows << line;
+        }
       }
     }
     for (const core::BoundaryPoint& b : t.boundary) {
@@ -144,6 +177,7 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
     }
   }
   s.edge_covered = seen == 0 ? 0.0 : static_cast<double>(covered) / static_cast<double>(seen);
+  if (rows.is_open() && !rows.flush()) throw std::runtime_error(csv + ": write failed");
   if (!png.empty() && !marks.empty()) {
     double x0 = marks[0].x, x1 = x0, y0 = marks[0].y, y1 = y0;
     for (const Mark& m : marks) {

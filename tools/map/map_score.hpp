@@ -29,7 +29,12 @@ struct MapScore {
 /// truth_dir is the survey's truth/ folder (topdown.raster, road_boundary.csv). Only the area the
 /// survey drive actually saw counts (cells the map knows). Throws naming missing files.
 /// png: when not empty, a top-down picture of the cell errors (north up, 2 px per cell).
+/// csv: when not empty, one row per scored cell: where it is, what the truth says (class,
+/// semantic, height, local slope of the truth heights, distance to the nearest true road edge)
+/// and what the map says (class, flags, point counts, ground height, point height range), to
+/// find where the wrong cells are. Columns are named in the header row.
 [[nodiscard]] MapScore score_map(const std::string& map_folder, const config::MapFolderInfo& info,
-                                 const std::string& truth_dir, double near = 3.0, const std::string& png = "");
+                                 const std::string& truth_dir, double near = 3.0, const std::string& png = "",
+                                 const std::string& csv = "");
 
 }  // namespace pitseg::tools::map

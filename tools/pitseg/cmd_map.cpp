@@ -202,9 +202,13 @@ void add_map_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingDirectory);
   score->add_option("--png", *spng, "write a picture of the cell errors");
-  score->callback([sm, st, spng]() {
+  auto scsv = std::make_shared<std::string>();
+  score->add_option("--cells-csv", *scsv,
+                    "write one row per scored cell (truth class, semantic, height, slope, distance to the true "
+                    "road edge; map class, flags, counts, heights)");
+  score->callback([sm, st, spng, scsv]() {
     const auto info_ = config::load_map_info(*sm);
-    const map::MapScore s = map::score_map(*sm, info_, *st, 3.0, *spng);
+    const map::MapScore s = map::score_map(*sm, info_, *st, 3.0, *spng, *scsv);
     std::printf("map %s against %s\n", sm->c_str(), st->c_str());
     std::printf("  cells right %.3f %% (%zu of %zu scored; truth ground as non-ground %zu, non-ground as ground %zu;"
                 " %zu in the ignore band or unseen)\n",

@@ -318,6 +318,10 @@ TEST_F(SimRecording, NavLogsDecodeToTheTruePose) {
 TEST_F(SimRecording, SurveyHasBoundariesRasterAndNoTransients) {
   const TruthRaster r = TruthRaster::read(survey("truth/topdown.raster"));
   EXPECT_DOUBLE_EQ(r.cell(), sim_->scenario().world.truth_raster_m);
+  // On the map grid: the origin is a whole number of cells from the ENU origin, so a sample
+  // lies at the centre of the map cell it scores.
+  EXPECT_DOUBLE_EQ(r.origin_x() / r.cell(), std::round(r.origin_x() / r.cell()));
+  EXPECT_DOUBLE_EQ(r.origin_y() / r.cell(), std::round(r.origin_y() / r.cell()));
   const Road& road = sim_->roads().road("main");
   double x = 0, y = 0;
   road.to_world(140.0, -6.0, x, y);

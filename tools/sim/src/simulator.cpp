@@ -171,17 +171,21 @@ void Simulator::generate_frame(RunKind kind, std::size_t frame, FrameData& out) 
 }
 
 TruthRaster Simulator::topdown_truth(RunKind kind, double t, double cell) const {
-  const auto w = static_cast<std::size_t>(std::ceil((bounds_.xmax - bounds_.xmin) / cell));
-  const auto h = static_cast<std::size_t>(std::ceil((bounds_.ymax - bounds_.ymin) / cell));
-  TruthRaster r(bounds_.xmin, bounds_.ymin, cell, w, h);
+  // The raster sits on the grid every map uses (cells at integer multiples of the cell size from
+  // the ENU origin), so each truth sample is the centre of the map cell it scores; from the
+  // terrain's own corner the samples were up to half a cell off the map cells' centres.
+  const double x0 = std::floor(bounds_.xmin / cell) * cell, y0 = std::floor(bounds_.ymin / cell) * cell;
+  const auto w = static_cast<std::size_t>(std::ceil((bounds_.xmax - x0) / cell));
+  const auto h = static_cast<std::size_t>(std::ceil((bounds_.ymax - y0) / cell));
+  TruthRaster r(x0, y0, cell, w, h);
   FrameObjects fo;
   objects_->prepare(t, t, kind == RunKind::kSurvey, fo);
   const double top = terrain_->max_height() + 50.0;
   const double d[3] = {0.0, 0.0, -1.0};
   for (std::size_t j = 0; j < h; ++j) {
     for (std::size_t i = 0; i < w; ++i) {
-      const double o[3] = {bounds_.xmin + (static_cast<double>(i) + 0.5) * cell,
-                           bounds_.ymin + (static_cast<double>(j) + 0.5) * cell, top};
+      const double o[3] = {x0 + (static_cast<double>(i) + 0.5) * cell, y0 + (static_cast<double>(j) + 0.5) * cell,
+                           top};
       WorldHit hit;
       if (!terrain_->contains(o[0], o[1])) continue;
       if (!world_->cast(fo, o, d, 0.0, 1e4, t, hit)) continue;

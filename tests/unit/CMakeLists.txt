@@ -54,6 +54,14 @@ if(TARGET pitseg_tools)
   target_compile_definitions(pitseg_unit_tools PRIVATE PITSEG_TOOL_PATH="$<TARGET_FILE:pitseg>")
   add_dependencies(pitseg_unit_tools pitseg)
 endif()
+
+# The offline map builder's labelling rules on small synthetic surveys.
+if(TARGET pitseg_tools)
+  pitseg_test(pitseg_unit_tools_map
+    SOURCES tools_map_builder_test.cpp
+    DEPS pitseg::pitseg_tools
+    LABELS unit)
+endif()
 # Own executable: it replaces the global operator new/delete to count allocations.
 pitseg_test(pitseg_unit_core_fallback
   SOURCES core_fallback_test.cpp

@@ -514,9 +514,15 @@ void MapBuilder::Impl::fill_holes() {
     const auto gy = static_cast<std::int64_t>(static_cast<std::int32_t>(key & 0xFFFFFFFF));
     int dirs_hit = 0;
     double wsum = 0, zsum = 0, gxsum = 0, gysum = 0;
+    // A cell that returned nothing is a gap in the ground (a puddle) only when ground encloses
+    // it directly: where structure without ground (a berm, a wall) lies between it and the ground
+    // in some direction, it is that structure's shadow (a berm's far side), not a hole.
+    const Cell* here = cell_at(gx, gy);
+    const bool empty = here == nullptr || here->pts.empty();
     for (const auto& d : kDirs) {
       for (int k = 1; k <= r; ++k) {
         const Cell* nb = cell_at(gx + d[0] * k, gy + d[1] * k);
+        if (empty && nb != nullptr && !nb->pts.empty() && std::isnan(nb->gz)) break;
         if (nb == nullptr || std::isnan(nb->gz) || nb->cls != static_cast<std::uint8_t>(core::CellClass::kGround)) continue;
         const double dxm = -d[0] * k * double{config.cell}, dym = -d[1] * k * double{config.cell};
         const double w = 1.0 / (k * k);

@@ -1,0 +1,132 @@
+// The offline map builder's labelling rules on small synthetic surveys: points given directly
+// in the map frame, seen from a static sensor over enough frames to pass the transient test.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <limits>
+#include <vector>
+
+#include "map/map_builder.hpp"
+#include "pitseg/core/frame.hpp"
+#include "pitseg/core/map/tile.hpp"
+#include "pitseg/core/pose.hpp"
+#include "pitseg/core/rig.hpp"
+
+namespace pitseg::tools::map {
+namespace {
+
+using Pts = std::vector<Eigen::Vector3f>;
+
+/// Samples z = f(x, y) on a grid over [x0, x1) x [y0, y1), step metres; f returns NaN for no return.
+void surface(Pts& out, float x0, float x1, float y0, float y1, float step,
+             const std::function<float(float, float)>& f) {
+  for (float x = x0; x < x1; x += step) {
+    for (float y = y0; y < y1; y += step) {
+      const float z = f(x, y);
+      if (!std::isnan(z)) out.emplace_back(x, y, z);
+    }
+  }
+}
+
+/// Builds a map from `pts` seen by a sensor at `sensor` in 25 frames over 2.4 s (one pass).
+std::unique_ptr<MapBuilder> build(const Pts& pts, const Eigen::Vector3d& sensor, const BuildConfig& config = {}) {
+  core::Rig rig;  // lidar = vehicle frame, identity
+  auto built = std::make_unique<MapBuilder>(config, rig);
+  MapBuilder& b = *built;
+  const std::int64_t t0 = 1'700'000'000'000'000;
+  core::PoseBuffer poses;
+  for (int k = 0; k <= 70; ++k) {
+    core::PoseSample s;
+    s.utc_us = t0 - 500'000 + k * 50'000;
+    s.position = sensor;
+    s.fix = core::NavFix::kRtkFixed;
+    s.usable = true;
+    s.sigma_xy = s.sigma_z = 0.02F;
+    s.sigma_att_deg = s.sigma_yaw_deg = 0.05F;
+    poses.push(s);
+  }
+  core::Frame f(pts.size());
+  f.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    f.x()[i] = pts[i].x() - static_cast<float>(sensor.x());
+    f.y()[i] = pts[i].y() - static_cast<float>(sensor.y());
+    f.z()[i] = pts[i].z() - static_cast<float>(sensor.z());
+    f.valid()[i] = 1;
+    f.time_us()[i] = 0;
+    f.intensity()[i] = 50;
+    f.return_num()[i] = 0;
+  }
+  for (int n = 0; n < 25; ++n) {
+    f.meta.sequence = static_cast<std::uint64_t>(n);
+    f.meta.stamp_utc_us = t0 + n * 100'000;
+    EXPECT_TRUE(b.add_frame(f.view(), poses, 0));
+  }
+  b.finish();
+  return built;
+}
+
+/// Class and flags of the map cell containing (x, y); class kUnknown when no tile holds it.
+struct CellInfo {
+  core::CellClass cls = core::CellClass::kUnknown;
+  std::uint8_t flags = 0;
+};
+CellInfo cell(const std::unique_ptr<MapBuilder>& built, double x, double y) {
+  const MapBuilder& b = *built;
+  const BuildConfig& c = b.config();
+  const auto gx = static_cast<std::int64_t>(std::floor(x / c.cell));
+  const auto gy = static_cast<std::int64_t>(std::floor(y / c.cell));
+  const auto n = static_cast<std::int64_t>(c.tile_cells);
+  auto floor_div = [](std::int64_t a, std::int64_t d) { return a >= 0 ? a / d : -((-a - 1) / d) - 1; };
+  const std::int64_t tx = floor_div(gx, n), ty = floor_div(gy, n);
+  for (const core::MapTile& t : b.tiles()) {
+    if (t.key.tx != tx || t.key.ty != ty) continue;
+    const auto i = static_cast<std::size_t>((gy - ty * n) * n + (gx - tx * n));
+    return {static_cast<core::CellClass>(t.cell_class[i]), t.flags[i]};
+  }
+  return {};
+}
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// A berm between the road and flat ground beyond it: the sensor on the road sees the berm's face
+// and crest but not its far side. That far side is the berm's shadow, not a hole in the ground:
+// it must not get an interpolated ground plane from the road and the ground beyond.
+TEST(MapBuilder, ShadowBehindABermIsNotFilledAsGround) {
+  Pts pts;
+  surface(pts, 10.0F, 40.0F, -12.0F, 12.0F, 0.1F, [](float x, float) {
+    if (x < 24.0F) return 0.0F;                       // road
+    if (x < 25.5F) return x - 24.0F;                  // berm face, 45°
+    if (x < 26.0F) return 1.5F;                       // crest
+    if (x < 28.0F) return kNaN;                       // far side: never seen
+    return 0.0F;                                      // flat ground beyond
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  EXPECT_EQ(cell(b, 20.25, 0.25).cls, core::CellClass::kGround) << "road";
+  EXPECT_NE(cell(b, 24.75, 0.25).cls, core::CellClass::kGround) << "berm face";
+  for (const double x : {26.25, 26.75, 27.25}) {
+    const CellInfo c = cell(b, x, 0.25);
+    EXPECT_NE(c.cls, core::CellClass::kGround) << "the berm's far side at x = " << x;
+    EXPECT_EQ(c.flags & core::kCellInterpolated, 0) << "x = " << x;
+  }
+  EXPECT_EQ(cell(b, 32.25, 0.25).cls, core::CellClass::kGround) << "ground beyond the berm";
+}
+
+// A puddle returns nothing, and ground surrounds it directly: it gets the interpolated plane.
+TEST(MapBuilder, PuddleEnclosedByGroundIsFilled) {
+  Pts pts;
+  surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float y) {
+    return std::abs(x - 20.0F) < 1.0F && std::abs(y) < 1.0F ? kNaN : 0.0F;
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  const CellInfo c = cell(b, 20.25, 0.25);
+  EXPECT_EQ(c.cls, core::CellClass::kGround);
+  EXPECT_NE(c.flags & core::kCellInterpolated, 0);
+}
+
+}  // namespace
+}  // namespace pitseg::tools::map

@@ -128,5 +128,31 @@ TEST(MapBuilder, PuddleEnclosedByGroundIsFilled) {
   EXPECT_NE(c.flags & core::kCellInterpolated, 0);
 }
 
+// Far pit floor seen in small patches: a flat patch smaller than any region-size rule, at the
+// level of nothing around it (no lower terrain beside it, no accepted ground within reach), is
+// the lowest surface there and so ground. An object's flat top the same size, with the ground
+// lower beside it, is not.
+TEST(MapBuilder, SmallFlatPatchStandingOnNothingIsGround) {
+  Pts pts;
+  surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float y) {
+    const bool under_box = x >= 20.0F && x < 21.5F && y >= 5.0F && y < 6.5F;
+    return under_box ? kNaN : 0.0F;
+  });
+  // A 1.5 m box, 2 m tall, standing on that ground: flat top and vertical sides.
+  surface(pts, 20.0F, 21.5F, 5.0F, 6.5F, 0.1F, [](float, float) { return 2.0F; });
+  for (float z = 0.0F; z < 2.0F; z += 0.1F) {
+    for (float t = 0.0F; t < 1.5F; t += 0.1F) {
+      pts.emplace_back(20.0F, 5.0F + t, z);
+      pts.emplace_back(20.0F + t, 5.0F, z);
+    }
+  }
+  // A 1.5 m x 1.5 m patch of floor 60 m out, nothing else seen near it.
+  surface(pts, 60.0F, 61.5F, 0.0F, 1.5F, 0.1F, [](float, float) { return 0.0F; });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  EXPECT_EQ(cell(b, 60.75, 0.75).cls, core::CellClass::kGround) << "far patch of floor";
+  EXPECT_NE(cell(b, 20.75, 5.75).cls, core::CellClass::kGround) << "the box top (mixed: an object on filled ground)";
+  EXPECT_EQ(cell(b, 15.25, 0.25).cls, core::CellClass::kGround) << "the ground around it";
+}
+
 }  // namespace
 }  // namespace pitseg::tools::map

@@ -59,6 +59,7 @@ struct Cell {
   float gxs = 0, gys = 0;  // slope of the lowest surface
   float slope_deg = 0;
   bool flat = false;
+  bool slope_measured = false;  // the 3x3 plane had enough cells (else the slope is taken as 0)
   bool trajectory = false;
   int region = -1;
   bool ground_region = false;
@@ -266,6 +267,7 @@ void MapBuilder::Impl::slopes() {
       const Eigen::Vector3d p = a.ldlt().solve(b);
       cl.gxs = static_cast<float>(p[1]);
       cl.gys = static_cast<float>(p[2]);
+      cl.slope_measured = true;
     }
     cl.slope_deg = static_cast<float>(std::atan(std::hypot(cl.gxs, cl.gys)) * 180.0 / std::numbers::pi);
     // A cell is flat when its lowest surface is gentle and so is each step to its neighbours.
@@ -294,6 +296,7 @@ void MapBuilder::Impl::regions() {
   const double tan_max = std::tan(config.max_ground_slope_deg * std::numbers::pi / 180.0);
   std::vector<std::uint32_t> stack;
   std::vector<std::uint32_t> members;
+  std::vector<std::vector<std::uint32_t>> isolated;  // small wide patches with no lower terrain beside them
   int next = 0;
   for (std::uint32_t start = 0; start < cells.size(); ++start) {
     if (!cells[start].flat || cells[start].region >= 0) continue;
@@ -319,19 +322,18 @@ void MapBuilder::Impl::regions() {
         }
       }
     }
-    bool route = false, wide = false, rises = false;
+    bool route = false, wide = false, rises = false, lower = false;
     for (std::uint32_t k : members) {
       const Cell& cl = cells[k];
       route = route || cl.trajectory;
       // Terrain beside the region climbs (a berm, a wall): the region is a bench or setback at the
       // foot of it. An object's top only has lower ground around it.
-      for (int dy = -2; dy <= 2 && !rises; ++dy) {
+      for (int dy = -2; dy <= 2 && !(rises && lower); ++dy) {
         for (int dx = -2; dx <= 2; ++dx) {
           const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
-          if (nb != nullptr && nb->region != id && nb->zlow > cl.zlow + config.max_step) {
-            rises = true;
-            break;
-          }
+          if (nb == nullptr || nb->region == id) continue;
+          rises = rises || nb->zlow > cl.zlow + config.max_step;
+          lower = lower || nb->zlow < cl.zlow - config.max_step;
         }
       }
       if (wide) continue;
@@ -352,6 +354,34 @@ void MapBuilder::Impl::regions() {
     const bool ground = wide && (route || area >= config.min_region_area ||
                                  (rises && area >= config.min_foot_area));
     for (std::uint32_t k : members) cells[k].ground_region = ground;
+    if (!ground && wide && !lower && !rises) isolated.emplace_back(members.begin(), members.end());
+  }
+  // A small wide flat patch with no lower and no higher terrain beside it stands on nothing and
+  // at the foot of nothing: it is the lowest surface there, only seen in pieces (far pit floor
+  // between occlusions). Object tops, berm crests and bench edges have lower terrain next to
+  // them. Its flatness must have been measured (a 3x3 plane, not a lone cell whose slope is taken
+  // as 0: a sparse cell on a berm face looks like that). A patch within reach of accepted ground
+  // (the connection radius above) that did not join it is a step off that ground, not more of it.
+  for (const std::vector<std::uint32_t>& patch : isolated) {
+    bool near_ground = false, measured = false;
+    for (std::uint32_t k : patch) measured = measured || cells[k].slope_measured;
+    if (!measured) continue;
+    for (std::uint32_t k : patch) {
+      const Cell& cl = cells[k];
+      for (int dy = -3; dy <= 3 && !near_ground; ++dy) {
+        for (int dx = -3; dx <= 3; ++dx) {
+          const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+          if (nb != nullptr && nb->region != cl.region && nb->ground_region) {
+            near_ground = true;
+            break;
+          }
+        }
+      }
+      if (near_ground) break;
+    }
+    if (!near_ground) {
+      for (std::uint32_t k : patch) cells[k].ground_region = true;
+    }
   }
 }
 

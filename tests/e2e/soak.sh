@@ -7,7 +7,7 @@
 # fail softly with a warning where not permitted): on a shared 2-core machine they are what keeps
 # other processes from stretching the core loop.
 # Passes when no frame was lost (skipped + dropped = 0) and RSS grew by less than 2 MiB after the
-# first 10 % of the run.
+# warm-up (10 % of the run, at least two passes of the route).
 #   tests/e2e/soak.sh <build dir> [duration_s=600] [speed=4]
 set -euo pipefail
 build=$(cd "${1:?usage: soak.sh <build dir> [duration_s] [speed]}" && pwd)
@@ -32,7 +32,11 @@ echo_pid=$!
 
 rss() { awk '/^VmRSS:/ {print $2}' "/proc/$daemon_pid/status" 2>/dev/null || echo 0; }
 step=$(( duration >= 60 ? 10 : 2 ))
+# Warm-up: 10 % of the run, and at least two passes of the 10 s route (every tile it needs
+# loaded, evicted and loaded again: the allocator's footprint for the route is reached then).
+two_passes=$(awk -v s="$speed" 'BEGIN { printf "%d", (2 * 10 / s) + 0.999 }')
 warm_at=$(( duration / 10 > step ? duration / 10 : step ))
+[ "$two_passes" -gt "$warm_at" ] && warm_at=$(( (two_passes + step - 1) / step * step ))
 t=0; rss_warm=0; rss_max=0; rss_last=0
 : >"$work/rss.txt"
 while kill -0 "$daemon_pid" 2>/dev/null; do

@@ -58,6 +58,11 @@ core:                                   # the 10 Hz core loop
     frozen: false                       # never update the map's Gaussians online
     update_rate: 0.01                   # online update rate p per cell and frame (paper eq. 11)
     roi_offset_m: 0.0                   # grow (+) or shrink (-) the ROI, m
+    roi_ahead_m: 50.0                   # ROI window ahead of the vehicle, m
+    roi_behind_m: 10.0                  # ROI window behind the vehicle, m
+    roi_side_m: 50.0                    # ROI window to each side, m
+    roi_close_radius_m: 2.5             # berm gaps up to about 2x this wide are closed before the flood fill, m (0: off)
+    registration_shrink_m: 1.5          # registration stage 1 uses the ROI shrunk by this, m (paper: 1.5)
 
 output:                                 # where labels go
   shm:                                  # POSIX shared memory (docs/outputs.md)

@@ -375,6 +375,18 @@ const std::vector<Field>& fields() {
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.update_rate; }, 0.0, 1.0));
     v.push_back(real_field<float>("core.segmenter.roi_offset_m", "grow (+) or shrink (-) the ROI, m",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_offset_m; }, -20.0, 20.0));
+    v.push_back(real_field<float>("core.segmenter.roi_ahead_m", "ROI window ahead of the vehicle, m",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_ahead_m; }, 5.0, 200.0));
+    v.push_back(real_field<float>("core.segmenter.roi_behind_m", "ROI window behind the vehicle, m",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_behind_m; }, 0.0, 200.0));
+    v.push_back(real_field<float>("core.segmenter.roi_side_m", "ROI window to each side, m",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_side_m; }, 5.0, 200.0));
+    v.push_back(real_field<float>("core.segmenter.roi_close_radius_m",
+                                  "berm gaps up to about 2x this wide are closed before the flood fill, m (0: off)",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_close_radius_m; }, 0.0, 10.0));
+    v.push_back(real_field<float>("core.segmenter.registration_shrink_m",
+                                  "registration stage 1 uses the ROI shrunk by this, m (paper: 1.5)",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.registration_shrink_m; }, 0.0, 10.0));
     // output
     v.push_back(bool_field("output.shm.enabled", "publish into shared memory",
                            [](DaemonConfig& c) -> bool& { return c.output.shm.enabled; }));
@@ -667,6 +679,11 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.background.frozen = s.frozen;
   c.background.update_rate = s.update_rate;
   c.roi.offset = s.roi_offset_m;
+  c.roi.ahead = s.roi_ahead_m;
+  c.roi.behind = s.roi_behind_m;
+  c.roi.side = s.roi_side_m;
+  c.roi.close_radius = s.roi_close_radius_m;
+  c.roi.registration_shrink = s.registration_shrink_m;
   return c;
 }
 

@@ -78,6 +78,11 @@ struct SegmenterSettings {
   bool frozen = core::SegmenterConfig{}.background.frozen;
   float update_rate = core::SegmenterConfig{}.background.update_rate;
   float roi_offset_m = core::SegmenterConfig{}.roi.offset;
+  float roi_ahead_m = core::SegmenterConfig{}.roi.ahead;
+  float roi_behind_m = core::SegmenterConfig{}.roi.behind;
+  float roi_side_m = core::SegmenterConfig{}.roi.side;
+  float roi_close_radius_m = core::SegmenterConfig{}.roi.close_radius;
+  float registration_shrink_m = core::SegmenterConfig{}.roi.registration_shrink;
 };
 
 struct CoreLoopConfig {

@@ -73,6 +73,10 @@ if(TARGET pitseg)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/map_quality.sh $<TARGET_FILE:pitseg> ${PROJECT_SOURCE_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/map_quality)
   set_tests_properties(pitseg_map.quality_short_survey PROPERTIES LABELS integration)
+  add_test(NAME pitseg_run.config_file
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_config.sh $<TARGET_FILE:pitseg> ${PROJECT_SOURCE_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/run_config)
+  set_tests_properties(pitseg_run.config_file PROPERTIES LABELS integration)
   add_test(NAME pitseg_sim.bad_scenario
     COMMAND pitseg sim ${PITSEG_TEST_DATA_DIR}/sim/bad_scenario.yaml
             --rig ${PROJECT_SOURCE_DIR}/config/rig.yaml --out ${_sim_out}/bad --no-progress)

@@ -15,6 +15,7 @@
 #include "common/progress.hpp"
 #include "common/recording.hpp"
 #include "pitseg/commands.hpp"
+#include "pitseg/config/daemon_config.hpp"
 #include "pitseg/config/map_files.hpp"
 #include "pitseg/config/rig_yaml.hpp"
 #include "pitseg/core/segmenter.hpp"
@@ -28,6 +29,8 @@ struct RunOptions {
   std::string out;
   std::string rig;
   std::string poses;
+  std::string config;  // pitsegd YAML: its core.segmenter settings
+  bool k_given = false;
   bool no_roi = false, no_registration = false, no_stage2 = false, no_deskew = false;
   bool no_fallback = false, frozen = false, fallback_only = false;
   float k = 3.0F;
@@ -77,14 +80,17 @@ int run(const RunOptions& o) {
     map = std::make_unique<core::PriorMap>(info.meta, *loader);
   }
 
+  // The core's defaults, or pitsegd's settings from its YAML (so a recording labels as the daemon
+  // with that file labels it live); the ablation flags then switch stages off.
   core::SegmenterConfig sc;
-  sc.use_roi = !o.no_roi;
-  sc.use_registration = !o.no_registration;
-  sc.registration.stage2 = !o.no_stage2;
-  sc.deskew = !o.no_deskew;
-  sc.use_fallback = !o.no_fallback;
-  sc.background.frozen = o.frozen;
-  sc.background.k = o.k;
+  if (!o.config.empty()) sc = config::to_segmenter_config(config::load_daemon_config(o.config).config.core.segmenter);
+  if (o.no_roi) sc.use_roi = false;
+  if (o.no_registration) sc.use_registration = false;
+  if (o.no_stage2) sc.registration.stage2 = false;
+  if (o.no_deskew) sc.deskew = false;
+  if (o.no_fallback) sc.use_fallback = false;
+  if (o.frozen) sc.background.frozen = true;
+  if (o.k_given || o.config.empty()) sc.background.k = o.k;
   core::Segmenter seg(sc, rig, map.get(), &steady_ns);
 
   LabelFolderWriter writer(o.out);
@@ -173,7 +179,11 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "label folder to write (NNNNNN.label, frames.csv, NNNNNN.roi.csv)")->required();
   cmd->add_option("--rig", o->rig, "rig.yaml (default: the recording's)")->check(CLI::ExistingFile);
   cmd->add_option("--poses", o->poses, "pose CSV instead of the nav capture")->check(CLI::ExistingFile);
-  cmd->add_option("--k", o->k, "background threshold in sigma")->capture_default_str();
+  cmd->add_option("--config", o->config,
+                  "pitsegd YAML (config/pitsegd.yaml): label with its core.segmenter settings, as the daemon would")
+      ->check(CLI::ExistingFile);
+  CLI::Option* k_opt = cmd->add_option("--k", o->k, "background threshold in sigma (default: 3, or --config's)")
+                           ->capture_default_str();
   cmd->add_flag("--no-roi", o->no_roi, "ablation: no ROI from map boundaries");
   cmd->add_flag("--no-registration", o->no_registration, "ablation: no registration");
   cmd->add_flag("--no-stage2", o->no_stage2, "registration stage 1 only");
@@ -182,7 +192,10 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--frozen", o->frozen, "never update the map's Gaussians online");
   cmd->add_flag("--fallback-only", o->fallback_only, "ignore the map: the map-free segmenter alone");
   cmd->add_flag("--quiet", o->quiet, "no progress bar");
-  cmd->callback([o]() { run(*o); });
+  cmd->callback([o, k_opt]() {
+    o->k_given = k_opt->count() > 0;
+    run(*o);
+  });
 }
 
 }  // namespace pitseg::tools

@@ -75,7 +75,10 @@ std::uint32_t deskew_to_map(const FrameView& f, std::span<const std::uint32_t> v
         ++without_pose;
       }
     }
-    while (k < valid.size() && valid[k] < begin + kPointsPerPacket) ++k;
+    // Past this packet's valid points (sorted): a binary search, not a walk over each of them.
+    k = static_cast<std::size_t>(
+        std::lower_bound(valid.begin() + static_cast<std::ptrdiff_t>(k), valid.end(),
+                         static_cast<std::uint32_t>(begin + kPointsPerPacket)) - valid.begin());
     transform_range(f.x.data(), f.y.data(), f.z.data(), mx.data(), my.data(), mz.data(), begin,
                     std::min(begin + kPointsPerPacket, n), t);
   }

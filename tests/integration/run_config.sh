@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `pitseg run --config pitsegd.yaml` labels a recording with the daemon's segmentation settings:
 # the shipped file (the defaults) gives byte-identical labels to no file, and a changed setting
-# (a narrower ROI window) changes them. A short simulated drive (straight_haul, 3 s).
+# (a shorter ROI window ahead) changes them. A short simulated drive (straight_haul, 3 s).
 #   tests/integration/run_config.sh <pitseg> <source dir> <scratch dir>
 set -euo pipefail
 pitseg=$1
@@ -14,11 +14,13 @@ mkdir -p "$out"
 "$pitseg" map build --survey "$out/survey" --out "$out/map" > /dev/null
 "$pitseg" run "$out/live" --map "$out/map" --out "$out/plain" --quiet > /dev/null
 "$pitseg" run "$out/live" --map "$out/map" --out "$out/shipped" --config "$src/config/pitsegd.yaml" --quiet > /dev/null
-sed 's/^\(    roi_side_m:\) *[0-9.]*/\1 15.0/' "$src/config/pitsegd.yaml" > "$out/narrow.yaml"
-grep -q "roi_side_m: 15.0" "$out/narrow.yaml" || { echo "FAIL: could not edit roi_side_m"; exit 1; }
+sed 's/^\(    roi_ahead_m:\) *[0-9.]*/\1 10.0/' "$src/config/pitsegd.yaml" > "$out/narrow.yaml"
+grep -q "roi_ahead_m: 10.0" "$out/narrow.yaml" || { echo "FAIL: could not edit roi_ahead_m"; exit 1; }
 "$pitseg" run "$out/live" --map "$out/map" --out "$out/narrow" --config "$out/narrow.yaml" --quiet > /dev/null
 n=$(ls "$out/plain"/*.label | wc -l)
 [ "$n" -gt 0 ] || { echo "FAIL: no label files"; exit 1; }
+mapped=$(awk -F, 'NR > 1 && $5 == 0' "$out/plain/frames.csv" | wc -l)
+[ "$mapped" -gt 0 ] || { echo "FAIL: no frame labelled with the map (the test would not see the ROI)"; exit 1; }
 for f in "$out/plain"/*.label; do
   cmp -s "$f" "$out/shipped/$(basename "$f")" || { echo "FAIL: $(basename "$f") differs with the shipped config"; exit 1; }
 done
@@ -26,5 +28,5 @@ changed=0
 for f in "$out/plain"/*.label; do
   cmp -s "$f" "$out/narrow/$(basename "$f")" || changed=$((changed + 1))
 done
-[ "$changed" -gt 0 ] || { echo "FAIL: roi_side_m 15 changed no frame's labels"; exit 1; }
-echo "PASS: $n frames identical with the shipped config; $changed of $n differ with roi_side_m 15"
+[ "$changed" -gt 0 ] || { echo "FAIL: roi_ahead_m 10 changed no frame's labels"; exit 1; }
+echo "PASS: $n frames ($mapped with the map) identical with the shipped config; $changed of $n differ with roi_ahead_m 10"

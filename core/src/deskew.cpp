@@ -5,50 +5,50 @@
 namespace pitseg::core {
 
 namespace {
+// A rigid transform as 12 floats, for the per-point loops.
+struct Affine3f {
+  float r00, r01, r02, r10, r11, r12, r20, r21, r22, tx, ty, tz;
+  explicit Affine3f(const Eigen::Isometry3d& t) noexcept {
+    const Eigen::Matrix3f r = t.linear().cast<float>();
+    r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+    r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+    r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+    tx = static_cast<float>(t.translation().x());
+    ty = static_cast<float>(t.translation().y());
+    tz = static_cast<float>(t.translation().z());
+  }
+};
+
 // out = r * in + t over [begin, end): one straight loop, vectorised (in its own function GCC 12
-// vectorises it; inlined into the packet walk it did not).
+// vectorises it; inlined into the packet walk it did not). Out of place, and in place below:
+// the arrays must not overlap otherwise, and restrict says so (without it GCC 12 does not
+// vectorise: six arrays are more run-time overlap checks than it makes).
 [[gnu::noinline]] void transform_range(const float* __restrict x, const float* __restrict y,
                                        const float* __restrict z, float* __restrict ox,
                                        float* __restrict oy, float* __restrict oz,
-                                       std::size_t begin, std::size_t end,
-                                       const Eigen::Isometry3d& t) noexcept {
-  const Eigen::Matrix3f r = t.linear().cast<float>();
-  const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
-  const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
-  const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
-  const auto tx = static_cast<float>(t.translation().x());
-  const auto ty = static_cast<float>(t.translation().y());
-  const auto tz = static_cast<float>(t.translation().z());
+                                       std::size_t begin, std::size_t end, const Affine3f a) noexcept {
   for (std::size_t i = begin; i < end; ++i) {
     const float px = x[i], py = y[i], pz = z[i];
-    ox[i] = r00 * px + r01 * py + r02 * pz + tx;
-    oy[i] = r10 * px + r11 * py + r12 * pz + ty;
-    oz[i] = r20 * px + r21 * py + r22 * pz + tz;
+    ox[i] = a.r00 * px + a.r01 * py + a.r02 * pz + a.tx;
+    oy[i] = a.r10 * px + a.r11 * py + a.r12 * pz + a.ty;
+    oz[i] = a.r20 * px + a.r21 * py + a.r22 * pz + a.tz;
   }
 }
-// The same in place (three distinct arrays, each read and written at the same index).
-[[gnu::noinline]] void transform_in_place(float* __restrict x, float* __restrict y,
-                                          float* __restrict z, std::size_t n,
-                                          const Eigen::Isometry3d& t) noexcept {
-  const Eigen::Matrix3f r = t.linear().cast<float>();
-  const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
-  const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
-  const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
-  const auto tx = static_cast<float>(t.translation().x());
-  const auto ty = static_cast<float>(t.translation().y());
-  const auto tz = static_cast<float>(t.translation().z());
+[[gnu::noinline]] void transform_in_place(float* __restrict x, float* __restrict y, float* __restrict z,
+                                          std::size_t n, const Affine3f a) noexcept {
   for (std::size_t i = 0; i < n; ++i) {
     const float px = x[i], py = y[i], pz = z[i];
-    x[i] = r00 * px + r01 * py + r02 * pz + tx;
-    y[i] = r10 * px + r11 * py + r12 * pz + ty;
-    z[i] = r20 * px + r21 * py + r22 * pz + tz;
+    x[i] = a.r00 * px + a.r01 * py + a.r02 * pz + a.tx;
+    y[i] = a.r10 * px + a.r11 * py + a.r12 * pz + a.ty;
+    z[i] = a.r20 * px + a.r21 * py + a.r22 * pz + a.tz;
   }
 }
 }  // namespace
 
 void transform_points(std::span<float> x, std::span<float> y, std::span<float> z, std::size_t n,
                       const Eigen::Isometry3d& t) noexcept {
-  transform_in_place(x.data(), y.data(), z.data(), std::min({n, x.size(), y.size(), z.size()}), t);
+  n = std::min({n, x.size(), y.size(), z.size()});
+  transform_in_place(x.data(), y.data(), z.data(), n, Affine3f(t));
 }
 
 std::uint32_t deskew_to_map(const FrameView& f, std::span<const std::uint32_t> valid,
@@ -80,7 +80,7 @@ std::uint32_t deskew_to_map(const FrameView& f, std::span<const std::uint32_t> v
         std::lower_bound(valid.begin() + static_cast<std::ptrdiff_t>(k), valid.end(),
                          static_cast<std::uint32_t>(begin + kPointsPerPacket)) - valid.begin());
     transform_range(f.x.data(), f.y.data(), f.z.data(), mx.data(), my.data(), mz.data(), begin,
-                    std::min(begin + kPointsPerPacket, n), t);
+                    std::min(begin + kPointsPerPacket, n), Affine3f(t));
   }
   return without_pose;
 }

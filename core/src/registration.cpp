@@ -71,7 +71,7 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
   coarse_.resize(256 * 256);
 }
 
-Registration::CellStats* Registration::find(std::int64_t key) noexcept {
+inline Registration::CellStats* Registration::find(std::int64_t key) noexcept {
   const std::int64_t ix = key_x(key) - gx0_, iy = key_y(key) - gy0_;
   if (ix < 0 || iy < 0 || ix >= kGridSide || iy >= kGridSide) return nullptr;
   const std::int32_t k = grid_[static_cast<std::size_t>(iy * kGridSide + ix)];

@@ -105,7 +105,7 @@ class Registration {
     double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
   };
   CellStats* find_or_add(std::int64_t key) noexcept;
-  CellStats* find(std::int64_t key) noexcept;
+  [[gnu::always_inline]] inline CellStats* find(std::int64_t key) noexcept;
   void clear_cells() noexcept;
 
   RegistrationConfig config_;

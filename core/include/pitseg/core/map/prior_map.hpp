@@ -122,9 +122,30 @@ class PriorMap {
     float inv_cell, cell_size;
     std::int32_t shift, mask, wx0, wy0;
     std::uint32_t n;
+    // The window's corner in cells, and its side, as floats: a point's cell counted from the
+    // corner is positive, so truncation is its floor (one compare per bound, no floor fix-up).
+    // Only while the corner is within 2^22 cells of the origin (2,000 km at 0.5 m: every site),
+    // where these floats and the cell counts are exact; beyond, the general path.
+    bool near;
+    std::int32_t ox, oy;
+    float oxf, oyf, side;
     [[nodiscard]] [[gnu::always_inline]] CellRef cell(float x, float y) const noexcept {
       const float fx = x * inv_cell;
       const float fy = y * inv_cell;
+      if (near) {
+        const float ux = fx - oxf, uy = fy - oyf;
+        if (!(ux >= 0.0F && uy >= 0.0F && ux < side && uy < side)) return {};  // also NaN
+        const auto lx = static_cast<std::uint32_t>(ux), ly = static_cast<std::uint32_t>(uy);
+        CellRef r;
+        const Resident& t = resident[(ly >> shift) * n + (lx >> shift)];
+        if (t.tile == nullptr) return r;
+        r.tile = t.tile;
+        r.index = ((ly & static_cast<std::uint32_t>(mask)) << shift) | (lx & static_cast<std::uint32_t>(mask));
+        r.cell = t.runtime + r.index;
+        r.cx = (static_cast<float>(ox + static_cast<std::int32_t>(lx)) + 0.5F) * cell_size;
+        r.cy = (static_cast<float>(oy + static_cast<std::int32_t>(ly)) + 0.5F) * cell_size;
+        return r;
+      }
       // Far beyond any window (and NaN): out. Inside, cells fit 32 bits with room to spare.
       if (!(std::abs(fx) < 1e9F && std::abs(fy) < 1e9F)) return {};
       auto floor_int = [](float v) {
@@ -156,8 +177,21 @@ class PriorMap {
     }
   };
   [[nodiscard]] Lookup lookup() const noexcept {
-    return {resident_.data(), inv_cell_, cell_size_, static_cast<std::int32_t>(tile_shift_),
-            static_cast<std::int32_t>(tile_mask_), wx0_, wy0_, static_cast<std::uint32_t>(window_n_)};
+    Lookup l{resident_.data(), inv_cell_, cell_size_, static_cast<std::int32_t>(tile_shift_),
+             static_cast<std::int32_t>(tile_mask_), wx0_, wy0_, static_cast<std::uint32_t>(window_n_),
+             false, 0, 0, 0.0F, 0.0F, 0.0F};
+    const std::int64_t ox = std::int64_t{wx0_} << tile_shift_, oy = std::int64_t{wy0_} << tile_shift_;
+    const std::int64_t side = window_n_ << tile_shift_;
+    constexpr std::int64_t kExact = std::int64_t{1} << 22;
+    if (std::abs(ox) < kExact && std::abs(oy) < kExact && side < kExact) {
+      l.near = true;
+      l.ox = static_cast<std::int32_t>(ox);
+      l.oy = static_cast<std::int32_t>(oy);
+      l.oxf = static_cast<float>(ox);
+      l.oyf = static_cast<float>(oy);
+      l.side = static_cast<float>(side);
+    }
+    return l;
   }
 
   /// Appends boundary points within radius of (x, y) to out, up to out's capacity.

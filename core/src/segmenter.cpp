@@ -341,28 +341,32 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   }
   // Obstacle completion: low points next to an obstacle's clearly non-ground points join it.
   const float cell_size = s.map->metadata().cell_size;
-  for (std::uint32_t i : s.low_idx) {
-    bool near_obstacle = false;
-    for (int dy = -1; dy <= 1 && !near_obstacle; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const CellRef c = map_at.cell(s.mx[i] + static_cast<float>(dx) * cell_size,
-                                      s.my[i] + static_cast<float>(dy) * cell_size);
-        if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) {
-          near_obstacle = true;
-          break;
+  auto complete_obstacles = [&] {
+    for (std::uint32_t i : s.low_idx) {
+      bool near_obstacle = false;
+      for (int dy = -1; dy <= 1 && !near_obstacle; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const CellRef c = map_at.cell(s.mx[i] + static_cast<float>(dx) * cell_size,
+                                        s.my[i] + static_cast<float>(dy) * cell_size);
+          if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) {
+            near_obstacle = true;
+            break;
+          }
         }
       }
+      if (!near_obstacle) continue;
+      {
+        // The point is part of an obstacle: its cell is not background this frame.
+        const CellRef own = map_at.cell(s.mx[i], s.my[i]);
+        if (own.loaded()) own.rt().obstacle_stamp = s.frame_counter;
+      }
+      labels[i] = static_cast<std::uint8_t>(static_cast<std::uint8_t>(LabelClass::kNonGround) |
+                                            (labels[i] & kLabelRoiBit));
+      --rep.ground;
+      ++rep.nonground;
     }
-    if (!near_obstacle) continue;
-    {
-      // The point is part of an obstacle: its cell is not background this frame.
-      const CellRef own = map_at.cell(s.mx[i], s.my[i]);
-      if (own.loaded()) own.rt().obstacle_stamp = s.frame_counter;
-    }
-    labels[i] = static_cast<std::uint8_t>(static_cast<std::uint8_t>(LabelClass::kNonGround) | (labels[i] & kLabelRoiBit));
-    --rep.ground;
-    ++rep.nonground;
-  }
+  };
+  complete_obstacles();
   // Online update (paper Eq. 11) as a running mean and variance, only in cells that held no
   // obstacle point this frame: the low ground-labelled points at the foot of a parked truck or a
   // rock would otherwise lift the map's ground under it pass after pass, and with it the
@@ -396,6 +400,75 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   } else if (!s.uncovered_idx.empty() && config_.extrapolate_radius > 0.0F) {
     // A few points off the map (beyond the survey's reach): nearest mapped ground, extrapolated.
     const auto rmax = static_cast<int>(std::ceil(config_.extrapolate_radius / cell_size));
+    s.low_idx.clear();  // now: extrapolated points, candidates for obstacle completion
+    // Line of sight: from the point towards the sensor in steps of two cells (the edge found to a
+    // metre: the slope carries it), to the first known cell within extrapolate_ray_max.
+    const float ray_step = 2.0F * cell_size;
+    const int ray_steps = static_cast<int>(std::max(config_.extrapolate_ray_max, 0.0F) / ray_step);
+    const int base_steps = std::max(1, static_cast<int>(config_.extrapolate_baseline / ray_step));
+    auto extrapolate_along_ray = [&](std::uint32_t i) {
+      const float x = s.mx[i], y = s.my[i], z = s.mz[i];
+      const float ux = sx - x, uy = sy - y;
+      const float len = std::sqrt(ux * ux + uy * uy);
+      const int steps = std::min(ray_steps, static_cast<int>(len / ray_step));
+      if (steps < 1) return;
+      const float ex = ux / len * ray_step, ey = uy / len * ray_step;
+      CellRef edge;
+      int k_edge = 0;
+      for (int k = 1; k <= steps; ++k) {
+        const CellRef c =
+            map_at.cell(x + ex * static_cast<float>(k), y + ey * static_cast<float>(k));
+        if (c.has_ground()) {
+          edge = c;
+          k_edge = k;
+          break;
+        }
+        if (c.cell_class() != CellClass::kUnknown) return;  // the map ends in a berm or a wall
+      }
+      if (!edge.loaded()) return;
+      const float qx = x + ex * static_cast<float>(k_edge),
+                  qy = y + ey * static_cast<float>(k_edge);
+      const float z_edge = edge.ground_at(qx, qy);
+      const float gap = static_cast<float>(k_edge) * ray_step;
+      // Slope along the ray over the baseline behind the edge (the edge cell's own plane, fitted
+      // to the survey's sparsest points, is the worse estimate); that cell's plane if none.
+      const float bx = qx + ex * static_cast<float>(base_steps),
+                  by = qy + ey * static_cast<float>(base_steps);
+      const CellRef back = map_at.cell(bx, by);
+      const float z_at = back.has_ground() ? z_edge + (z_edge - back.ground_at(bx, by)) /
+                                                          static_cast<float>(base_steps) *
+                                                          static_cast<float>(k_edge)
+                                           : edge.ground_at(x, y);
+      const float dxh = x - sx, dyh = y - sy, dzh = z - sz;
+      const float dh2 = dxh * dxh + dyh * dyh;
+      const float gs = config_.extrapolate_grade_sigma * gap;
+      const float var = base_var + edge.rt().var +
+                        range_var * (dzh * dzh) / std::max(dh2 + dzh * dzh, 1e-6F) +
+                        horiz_var_per_m2 * dh2 + gs * gs;
+      const float sigma = std::sqrt(var);
+      // Farther from the edge than the surface can be trusted to tell a max_threshold obstacle
+      // from ground: the point stays unclassified (no evidence either way).
+      if (bg.k * sigma > bg.max_threshold) return;
+      const float d = z - z_at;
+      const bool ground = d <= bg.k * sigma && d >= -std::min(bg.k_below * sigma, bg.max_threshold);
+      // Obstacle completion off the map too (cells of loaded tiles hold the stamps): a rock's or
+      // a berm's low part lies within the wide threshold of the continued surface, but stands out
+      // from it by the measurement's own σ next to the obstacle's clearly non-ground part.
+      const CellRef own = map_at.cell(x, y);
+      if (own.loaded()) {
+        if (!ground && d > 0.0F) {
+          own.rt().obstacle_stamp = s.frame_counter;
+        } else if (ground && bg.obstacle_k > 0.0F && d > bg.obstacle_k * std::sqrt(var - gs * gs)) {
+          s.low_idx.push_back(i);
+        }
+      }
+      labels[i] = static_cast<std::uint8_t>(
+          static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) |
+          (labels[i] & kLabelRoiBit));
+      --rep.unclassified;
+      ++(ground ? rep.ground : rep.nonground);
+      ++rep.extrapolated;
+    };
     for (std::uint32_t i : s.uncovered_idx) {
       const float x = s.mx[i], y = s.my[i], z = s.mz[i];
       CellRef best;
@@ -419,16 +492,22 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           consider(r, d);
         }
       }
-      if (!best.loaded()) continue;
+      if (!best.loaded()) {
+        if (ray_steps > 0) extrapolate_along_ray(i);
+        continue;
+      }
       const float dist = std::sqrt(static_cast<float>(best_d2)) * cell_size;
       const float sigma = std::sqrt(base_var + best.rt().var) + 0.05F * dist;
       const float d = z - best.ground_at(x, y);
       const bool ground = d <= std::min(bg.k * sigma, bg.max_threshold) && d >= -bg.k_below * sigma;
+      ++rep.extrapolated;
       labels[i] = static_cast<std::uint8_t>(
-          static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) | (labels[i] & kLabelRoiBit));
+          static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) |
+          (labels[i] & kLabelRoiBit));
       --rep.unclassified;
       ++(ground ? rep.ground : rep.nonground);
     }
+    complete_obstacles();
   }
   rep.times.total = s.now() - t_start;
   return rep;

@@ -2,6 +2,7 @@
 // biased nav, and every fallback reason.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 #include "pitseg/core/labels.hpp"
@@ -22,12 +23,13 @@ struct Scene {
   std::vector<std::uint8_t> truth, in_road, labels;
   Eigen::Isometry3d true_vehicle;
 
-  explicit Scene(double x0 = 20.0) {
-    meta = test::build_map(road, store, -80, 200, -30, 29.9, 0.5F, 64);
-    rig.vehicle_from_lidar.linear() = rotation_from_rpy_deg(0.0, 10.0, 0.0);
+  explicit Scene(double x0 = 20.0, double map_x1 = 200.0, double box_x = 55.0,
+                 double lidar_pitch_deg = 10.0) {
+    meta = test::build_map(road, store, -80, map_x1, -30, 29.9, 0.5F, 64);
+    rig.vehicle_from_lidar.linear() = rotation_from_rpy_deg(0.0, lidar_pitch_deg, 0.0);
     rig.vehicle_from_lidar.translation() = Eigen::Vector3d(4.0, 0.0, 3.5);
     true_vehicle = test::road_pose(road, x0, 1.0);
-    test::make_frame(road, true_vehicle * rig.vehicle_from_lidar, frame, truth, in_road, 55.0);
+    test::make_frame(road, true_vehicle * rig.vehicle_from_lidar, frame, truth, in_road, box_x);
     frame.meta.stamp_utc_us = kT;
     labels.assign(frame.size(), 0);
   }
@@ -95,6 +97,83 @@ TEST(Segmenter, GoodNavLabelsRoadBermAndObstacle) {
     }
   }
   EXPECT_GT(double(roi_road) / double(road_pts), 0.9);
+}
+
+// The road ahead runs on beyond the survey's reach (the map ends 25 m ahead of the truck, a box
+// stands 7 m past that edge; the lidar looks far, pitched down 2 degrees only). Points off the map with no mapped ground nearby are judged against
+// the ground surface continued along their line of sight, as far as that surface is still
+// trusted to tell a max_threshold obstacle from ground; beyond, they stay unclassified.
+TEST(Segmenter, RoadBeyondTheMapEdgeIsExtrapolatedAlongTheLineOfSight) {
+  constexpr double kEdge = 45.0, kBox = 52.0;
+  Scene sc(20.0, kEdge, kBox, 2.0);
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  SegmenterConfig cfg;
+  cfg.fallback_min_uncovered = 2.0F;  // never the fallback: this test is about extrapolation
+  auto run = [&](const SegmenterConfig& c, FrameReport& r) {
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(c, sc.rig, &map);
+    r = seg.segment(sc.frame.view(), sc.nav(sc.true_vehicle), sc.labels);
+  };
+  struct Tally {
+    std::size_t near_road = 0, near_road_ground = 0, near_road_unclassified = 0;
+    std::size_t far_road = 0, far_road_classified = 0;
+    std::size_t high_ng = 0, high_ng_ground = 0;  // non-ground 0.3 m+ above the road, off the map
+    std::size_t box = 0, box_ground = 0;
+  };
+  auto tally = [&] {
+    Tally t;
+    for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+      if (sc.truth[i] == 0) continue;
+      const Eigen::Vector3d p =
+          map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+      if (p.x() < kEdge + 5.0) continue;  // on the map or within extrapolate_radius of it
+      const LabelClass c = label_class(sc.labels[i]);
+      const double h = p.z() - sc.road.road_z(p.x(), p.y());
+      if (sc.truth[i] == 1 && sc.in_road[i] != 0) {
+        if (p.x() < kEdge + 10.0) {
+          ++t.near_road;
+          t.near_road_ground += c == LabelClass::kGround ? 1 : 0;
+          t.near_road_unclassified += c == LabelClass::kUnclassified ? 1 : 0;
+        } else if (p.x() > kEdge + 20.0) {
+          ++t.far_road;
+          t.far_road_classified += c != LabelClass::kUnclassified ? 1 : 0;
+        }
+      }
+      if (sc.truth[i] == 2 && h > 0.3) {
+        ++t.high_ng;
+        t.high_ng_ground += c == LabelClass::kGround ? 1 : 0;
+        if (std::abs(p.x() - kBox) < 1.05 && std::abs(p.y()) < 1.05) {
+          ++t.box;
+          t.box_ground += c == LabelClass::kGround ? 1 : 0;
+        }
+      }
+    }
+    return t;
+  };
+
+  FrameReport r;
+  run(cfg, r);
+  ASSERT_EQ(r.fallback, FallbackReason::kNone);
+  ASSERT_EQ(r.fallback_points, 0U);
+  const Tally on = tally();
+  ASSERT_GT(on.near_road, 300U);
+  ASSERT_GT(on.box, 30U);
+  EXPECT_GE(double(on.near_road_ground), 0.99 * double(on.near_road))
+      << on.near_road_ground << " of " << on.near_road << " road points 5-10 m past the edge";
+  EXPECT_EQ(on.box_ground, 0U) << "of " << on.box << " box points 0.3 m+ above the road";
+  EXPECT_EQ(on.high_ng_ground, 0U) << "of " << on.high_ng << " berm/box points 0.3 m+ above the road";
+  EXPECT_GT(r.extrapolated, on.near_road_ground);
+  // 20 m past the edge the continued surface is no longer trusted: no label either way.
+  ASSERT_GT(on.far_road, 50U);
+  EXPECT_EQ(on.far_road_classified, 0U) << "of " << on.far_road;
+
+  // Without the line of sight only the nearest-cell extrapolation (4 m) runs: unclassified.
+  SegmenterConfig off = cfg;
+  off.extrapolate_ray_max = 0.0F;
+  run(off, r);
+  const Tally without = tally();
+  EXPECT_EQ(without.near_road_ground, 0U);
+  EXPECT_EQ(without.near_road_unclassified, without.near_road);
 }
 
 TEST(Segmenter, RegistrationUndoesABiasedNav) {

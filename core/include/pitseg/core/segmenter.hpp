@@ -68,6 +68,16 @@ struct SegmenterConfig {
   /// Points off the map below that fraction are judged against the nearest mapped ground within
   /// this distance (its plane extrapolated, with a wider threshold); else unclassified.
   float extrapolate_radius = 4.0F;
+  /// Points off the map with no mapped ground within extrapolate_radius (the road ahead beyond
+  /// the survey's reach): the ground surface is continued along the line of sight. From the
+  /// point, walk towards the sensor up to this far to the first known cell; when it is ground
+  /// (the map ends in road, not in a berm or a wall), the surface there is extended to the point
+  /// with the slope measured along the same line over extrapolate_baseline. 0 disables it.
+  float extrapolate_ray_max = 40.0F;
+  float extrapolate_baseline = 10.0F;  ///< m behind the map's edge for the slope
+  /// Height error of the continued surface per metre of extrapolation (a road's grade changes,
+  /// the slope's estimate is noisy), 1σ; the threshold is capped at max_threshold both ways.
+  float extrapolate_grade_sigma = 0.01F;
   /// Tiles prefetch_map() loads at most per call (between frames; ~1 ms each: two stay well within
   /// the daemon's 20 ms tick tolerance).
   std::size_t map_prefetch_tiles = 2;
@@ -101,6 +111,7 @@ struct FrameReport {
   std::uint32_t in_roi = 0;         ///< valid points flagged 0x80
   std::uint32_t uncovered = 0;      ///< valid points on unmapped cells
   std::uint32_t fallback_points = 0;  ///< points labelled by the fallback (0x40)
+  std::uint32_t extrapolated = 0;   ///< points off the map labelled against extrapolated ground
   std::uint32_t cells_updated = 0;  ///< cells whose Gaussian the online update moved
   StageTimes times;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< map ← vehicle at the reference time (registered)

@@ -409,8 +409,19 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     auto extrapolate_along_ray = [&](std::uint32_t i) {
       const float x = s.mx[i], y = s.my[i], z = s.mz[i];
       const float ux = sx - x, uy = sy - y;
-      const float len = std::sqrt(ux * ux + uy * uy);
-      const int steps = std::min(ray_steps, static_cast<int>(len / ray_step));
+      const float dh2 = ux * ux + uy * uy;
+      const float len = std::sqrt(dh2);
+      const float dzh = z - sz;
+      // The farthest edge worth finding: beyond it σ_eff exceeds the trusted limit whatever the
+      // edge cell's variance and the range term (both only add), so the walk stops there.
+      const float limit = bg.max_threshold / bg.k;
+      const float room = limit * limit - base_var - horiz_var_per_m2 * dh2;
+      if (!(room > 0.0F)) return;
+      const float gap_max = config_.extrapolate_grade_sigma > 0.0F
+                                ? std::sqrt(room) / config_.extrapolate_grade_sigma
+                                : config_.extrapolate_ray_max;
+      const int steps = static_cast<int>(
+          std::min({static_cast<float>(ray_steps), len / ray_step, gap_max / ray_step}));
       if (steps < 1) return;
       const float ex = ux / len * ray_step, ey = uy / len * ray_step;
       CellRef edge;
@@ -439,8 +450,6 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
                                                           static_cast<float>(base_steps) *
                                                           static_cast<float>(k_edge)
                                            : edge.ground_at(x, y);
-      const float dxh = x - sx, dyh = y - sy, dzh = z - sz;
-      const float dh2 = dxh * dxh + dyh * dyh;
       const float gs = config_.extrapolate_grade_sigma * gap;
       const float var = base_var + edge.rt().var +
                         range_var * (dzh * dzh) / std::max(dh2 + dzh * dzh, 1e-6F) +

@@ -454,12 +454,13 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   Eigen::Vector3d xi = Eigen::Vector3d::Zero();  // tx, ty, yaw applied after stage 1
   auto build_pairs = [&]() {
     pairs_.clear();
+    const PriorMap::Lookup map_at = map.lookup();
     for (std::size_t s = 0; s < ncells_; ++s) {
       const CellStats& c = cells_[s];
       if (!c.selected || c.n < config_.min_cell_points) continue;
       const auto gx = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint64_t>(c.key) >> 32));
       const auto gy = static_cast<std::int64_t>(static_cast<std::int32_t>(c.key & 0xFFFFFFFF));
-      const CellRef m = map.cell_at_index(gx, gy);
+      const CellRef m = map_at.cell_at_index(gx, gy);
       if (!m.loaded() || m.tile->count[m.index] < 4 || std::isnan(m.tile->mean[3 * m.index])) continue;
       Pair p;
       const float* mu = &m.tile->mean[3 * m.index];

@@ -17,7 +17,8 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/pitseg_soak.XXXXXX")
 trap 'kill "${daemon_pid:-0}" "${echo_pid:-0}" 2>/dev/null || true; rm -rf "$work"' EXIT
 shm="/pitseg_soak_$$"
 
-"$build/tests/e2e/pitseg_test_recording" "$work/rec" 100 5 0 >/dev/null
+route_frames=100  # the recording: 100 frames, 10 s of driving
+"$build/tests/e2e/pitseg_test_recording" "$work/rec" "$route_frames" 5 0 >/dev/null
 "$build/tools/pitseg" map build --survey "$work/rec" --out "$work/map" >/dev/null
 
 "$build/daemon/pitsegd" --replay "$work/rec" --set map="$work/map" --set replay.loop=true \
@@ -32,9 +33,9 @@ echo_pid=$!
 
 rss() { awk '/^VmRSS:/ {print $2}' "/proc/$daemon_pid/status" 2>/dev/null || echo 0; }
 step=$(( duration >= 60 ? 10 : 2 ))
-# Warm-up: 10 % of the run, and at least two passes of the 10 s route (every tile it needs
-# loaded, evicted and loaded again: the allocator's footprint for the route is reached then).
-two_passes=$(awk -v s="$speed" 'BEGIN { printf "%d", (2 * 10 / s) + 0.999 }')
+# Warm-up: 10 % of the run, and at least two passes of the route (every tile it needs loaded,
+# evicted and loaded again: the allocator's footprint for the route is reached then).
+two_passes=$(awk -v f="$route_frames" -v s="$speed" 'BEGIN { printf "%d", (2 * f / 10 / s) + 0.999 }')
 warm_at=$(( duration / 10 > step ? duration / 10 : step ))
 [ "$two_passes" -gt "$warm_at" ] && warm_at=$(( (two_passes + step - 1) / step * step ))
 t=0; rss_warm=0; rss_max=0; rss_last=0

@@ -8,11 +8,8 @@ set -euo pipefail
 pitseg=$1
 src=$2
 out=$3
-rm -rf "$out"
-mkdir -p "$out"
-"$pitseg" sim "$src/config/scenarios/straight_haul.yaml" --rig "$src/config/rig.yaml" --out "$out" \
-  --duration 3 --no-progress > /dev/null
-"$pitseg" map build --survey "$out/survey" --out "$out/map" > /dev/null
+. "$(dirname "$0")/short_survey.sh"
+short_survey "$pitseg" "$src" "$out"
 score=$("$pitseg" map score "$out/map" --truth "$out/survey/truth")
 echo "$score"
 cells=$(echo "$score" | sed -n 's/.*cells right \([0-9.]*\) %.*/\1/p')

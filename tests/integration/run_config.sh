@@ -7,11 +7,8 @@ set -euo pipefail
 pitseg=$1
 src=$2
 out=$3
-rm -rf "$out"
-mkdir -p "$out"
-"$pitseg" sim "$src/config/scenarios/straight_haul.yaml" --rig "$src/config/rig.yaml" --out "$out" \
-  --duration 3 --no-progress > /dev/null
-"$pitseg" map build --survey "$out/survey" --out "$out/map" > /dev/null
+. "$(dirname "$0")/short_survey.sh"
+short_survey "$pitseg" "$src" "$out"
 "$pitseg" run "$out/live" --map "$out/map" --out "$out/plain" --quiet > /dev/null
 "$pitseg" run "$out/live" --map "$out/map" --out "$out/shipped" --config "$src/config/pitsegd.yaml" --quiet > /dev/null
 sed 's/^\(    roi_ahead_m:\) *[0-9.]*/\1 10.0/' "$src/config/pitsegd.yaml" > "$out/narrow.yaml"

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -132,7 +133,7 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
             };
             const double gx = (zat(ti + 1, tj) - zat(ti - 1, tj)) / (2.0 * truth.cell());
             const double gy = (zat(ti, tj + 1) - zat(ti, tj - 1)) / (2.0 * truth.cell());
-            slope = std::atan(std::hypot(gx, gy)) * 180.0 / 3.14159265358979323846;
+            slope = std::atan(std::hypot(gx, gy)) * 180.0 / std::numbers::pi;
           }
           char line[512];
           std::snprintf(line, sizeof line, "%.2f,%.2f,%s,%u,%u,%.3f,%.1f,%.2f,%u,%u,%u,%u,%.3f,%.3f,%.3f\n", x, y,

@@ -33,7 +33,7 @@ struct RunOptions {
   bool k_given = false;
   bool no_roi = false, no_registration = false, no_stage2 = false, no_deskew = false;
   bool no_fallback = false, frozen = false, fallback_only = false;
-  float k = 3.0F;
+  float k = core::SegmenterConfig{}.background.k;
   bool quiet = false;
 };
 
@@ -90,7 +90,7 @@ int run(const RunOptions& o) {
   if (o.no_deskew) sc.deskew = false;
   if (o.no_fallback) sc.use_fallback = false;
   if (o.frozen) sc.background.frozen = true;
-  if (o.k_given || o.config.empty()) sc.background.k = o.k;
+  if (o.k_given) sc.background.k = o.k;
   core::Segmenter seg(sc, rig, map.get(), &steady_ns);
 
   LabelFolderWriter writer(o.out);
@@ -182,7 +182,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--config", o->config,
                   "pitsegd YAML (config/pitsegd.yaml): label with its core.segmenter settings, as the daemon would")
       ->check(CLI::ExistingFile);
-  CLI::Option* k_opt = cmd->add_option("--k", o->k, "background threshold in sigma (default: 3, or --config's)")
+  CLI::Option* k_opt = cmd->add_option("--k", o->k, "background threshold in sigma (default: the core's, or --config's)")
                            ->capture_default_str();
   cmd->add_flag("--no-roi", o->no_roi, "ablation: no ROI from map boundaries");
   cmd->add_flag("--no-registration", o->no_registration, "ablation: no registration");

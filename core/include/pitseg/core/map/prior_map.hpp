@@ -136,6 +136,8 @@ class PriorMap {
         const float ux = fx - oxf, uy = fy - oyf;
         if (!(ux >= 0.0F && uy >= 0.0F && ux < side && uy < side)) return {};  // also NaN
         const auto lx = static_cast<std::uint32_t>(ux), ly = static_cast<std::uint32_t>(uy);
+        // The CellRef is filled here and in at() alike: one shared helper cost 2 % more
+        // instructions a frame (callgrind), this being the per-point path.
         CellRef r;
         const Resident& t = resident[(ly >> shift) * n + (lx >> shift)];
         if (t.tile == nullptr) return r;

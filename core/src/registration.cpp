@@ -482,7 +482,7 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     double cost = 0.0, wsum = 0.0;
     if (h != nullptr) h->setZero();
     if (g != nullptr) g->setZero();
-    const double fl = config_.covariance_floor;
+    const double fl = static_cast<double>(config_.covariance_floor);
     const double c = std::cos(v[2]), sn = std::sin(v[2]);
     const double cc2 = c * c, ss2 = sn * sn, cs = c * sn;
     for (const Pair& p : pairs_) {

@@ -150,9 +150,12 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   std::size_t nvalid = 0;
   for (std::size_t i = 0; i < n; ++i) {
     s.valid_idx[nvalid] = static_cast<std::uint32_t>(i);
-    const bool ok = (f.valid[i] != 0) & (std::abs(f.x[i]) < kMaxPointCoordinate) &
-                    (std::abs(f.y[i]) < kMaxPointCoordinate) & (std::abs(f.z[i]) < kMaxPointCoordinate);
-    nvalid += ok ? 1 : 0;
+    // Bitwise on 0/1 integers so no branch is taken per compare.
+    const unsigned ok = static_cast<unsigned>(f.valid[i] != 0) &
+                        static_cast<unsigned>(std::abs(f.x[i]) < kMaxPointCoordinate) &
+                        static_cast<unsigned>(std::abs(f.y[i]) < kMaxPointCoordinate) &
+                        static_cast<unsigned>(std::abs(f.z[i]) < kMaxPointCoordinate);
+    nvalid += ok;
   }
   s.valid_idx.resize(nvalid);
   rep.valid = static_cast<std::uint32_t>(s.valid_idx.size());

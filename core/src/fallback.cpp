@@ -15,6 +15,7 @@ constexpr std::uint32_t kNoPatch = std::numeric_limits<std::uint32_t>::max();
 constexpr float kTwoPi = 2.0F * std::numbers::pi_v<float>;
 constexpr std::size_t kMaxPatches = 1U << 16U;
 constexpr float kRingLutPerMetre = 10.0F;  // resolution of the range -> ring table
+constexpr float kNoGround = std::numeric_limits<float>::infinity();  // no ground to compare with
 // A plane's normal is determined when its points spread at least this many times more
 // (variance) along the plane's second direction than along the normal.
 constexpr double kMinSpreadRatio2 = 10.0;
@@ -261,7 +262,7 @@ FallbackSegmenter::Reference FallbackSegmenter::find_reference(std::uint32_t rin
     const float by = rj.outer * std::sin(az);
     for (const std::uint32_t t : {(s + 1U) % rj.sectors, (s + rj.sectors - 1U) % rj.sectors}) {
       const Patch& p = patches_[rj.first_patch + t];
-      if (p.status != PatchStatus::kGround) continue;
+      if (p.status != PatchStatus::kGround || !p.tilt_known) continue;
       const float zb = predict({&p, rj.outer}, bx, by, rj.outer).z;
       if (zb < best_z) {
         best_z = zb;
@@ -287,12 +288,28 @@ FallbackSegmenter::Prediction FallbackSegmenter::predict(const Reference& ref, f
   const Patch& q = *ref.plane;
   const float ux = x / r;
   const float uy = y / r;
-  const float zb = -(q.nx * ux * ref.outer + q.ny * uy * ref.outer + q.d) / q.nz;
+  // The plane at the ring's edge on the ray, reached from its inlier centroid with the slope
+  // clamped like the extrapolation along the ray: a steep-ish plane (accepted up to
+  // max_ground_slope_deg, or a line fit whose tilt was borrowed) carried a few metres sideways to
+  // the ray must not drop or lift the ground by more than max_grade allows.
+  const float bx = ux * ref.outer - q.cx, by = uy * ref.outer - q.cy;
+  const float lim = config_.max_grade * std::sqrt(bx * bx + by * by);
+  const float zb = q.cz + std::clamp(-(q.nx * bx + q.ny * by) / q.nz, -lim, lim);
   const float slope =
       std::clamp(-(q.nx * ux + q.ny * uy) / q.nz, -config_.max_grade, config_.max_grade);
   p.gap = std::max(r - ref.outer, 0.0F);
   p.z = zb + slope * p.gap;
   return p;
+}
+
+// A neighbouring ground patch's surface continued sideways to (x, y): its plane from the inlier
+// centroid with the slope clamped to +-max_grade; kNoGround beyond max_extrapolation.
+float FallbackSegmenter::beside(const Patch& q, float x, float y) const noexcept {
+  const float dx = x - q.cx, dy = y - q.cy;
+  const float dist = std::sqrt(dx * dx + dy * dy);
+  if (dist > config_.max_extrapolation) return kNoGround;
+  const float lim = config_.max_grade * dist;
+  return q.cz + std::clamp(-(q.nx * dx + q.ny * dy) / q.nz, -lim, lim);
 }
 
 void FallbackSegmenter::fit_patch(std::uint32_t ring, std::uint32_t sector,
@@ -573,13 +590,26 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
         }
         continue;
       }
-      // No usable plane here: compare with the nearest ground further in (or the sensor-height
-      // prior), if near enough.
+      // No usable plane here (a berm's face, an obstacle or too few points took the patch):
+      // compare with the nearest ground further in and with accepted ground beside it in the
+      // same ring, the lower of them, if near enough. The sensor-height prior only stands in
+      // when neither exists: on a grade it is a metre off ten metres out, where the road beside
+      // a berm is measured.
       const Reference ref = find_reference(k, patch.az_center);
       const bool usable = rg.inner - ref.outer <= config_.max_extrapolation;
+      const Patch* side[2] = {nullptr, nullptr};
+      std::uint32_t nside = 0;
+      if (rg.sectors > 1) {
+        for (const std::uint32_t t : {(s + 1U) % rg.sectors, (s + rg.sectors - 1U) % rg.sectors}) {
+          const Patch* q = &patches_[rg.first_patch + t];
+          if (q->status == PatchStatus::kGround && (nside == 0 || side[0] != q)) side[nside++] = q;
+        }
+      }
+      const bool use_ref = usable && (ref.plane != nullptr || nside == 0);
       for (std::uint32_t j = begin; j < end; ++j) {
-        const bool g = usable && (flags[j] & kVertical) == 0 &&
-                       pz[j] - predict(ref, px[j], py[j], pr[j]).z < band;
+        float zg = use_ref ? predict(ref, px[j], py[j], pr[j]).z : kNoGround;
+        for (std::uint32_t t = 0; t < nside; ++t) zg = std::min(zg, beside(*side[t], px[j], py[j]));
+        const bool g = (flags[j] & kVertical) == 0 && zg < kNoGround && pz[j] - zg < band;
         out[order[j]] = g ? 1 : 2;
         extrapolated += g ? 1U : 0U;
       }

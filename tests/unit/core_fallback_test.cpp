@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -258,6 +259,48 @@ TEST(Fallback, IsDeterministicAndStateless) {
   EXPECT_EQ(r1.ground, r2.ground);
   EXPECT_EQ(r1.patches_ground, r2.patches_ground);
   EXPECT_EQ(r1.patches_steep, r2.patches_steep);
+}
+
+TEST(Fallback, DustStreakBesideAHiddenNearPatchDoesNotRejectTheRoadBeyond) {
+  // Level frame of an M1 3.5 m up on a truck climbing an 8 % grade. The hood hides the ground
+  // out to 8 m straight ahead, so the nearest ring's patch there is empty. In the patch beside
+  // it a streak of dust hangs low along one arc: a line fit whose tilt is borrowed (it rises
+  // 0.7 m along the arc). It must not be the reference that the road beyond is compared with:
+  // carried sideways it puts the ground a metre low, and the climbing road 8-12 m out would be
+  // "elevated" above it.
+  std::vector<float> x, y, z;
+  for (float gx = 8.0F; gx <= 30.0F; gx += 0.25F) {
+    for (float gy = -6.0F; gy <= 6.0F; gy += 0.25F) {
+      x.push_back(gx);
+      y.push_back(gy);
+      z.push_back(-3.5F + 0.08F * gx);
+    }
+  }
+  const std::size_t road = x.size();
+  constexpr float kDeg = std::numbers::pi_v<float> / 180.0F;
+  for (int k = 0; k < 40; ++k) {  // the dust streak: range 7.3 m, azimuth 25..42 degrees
+    const float az = (25.0F + 17.0F * static_cast<float>(k) / 39.0F) * kDeg;
+    x.push_back(7.3F * std::cos(az));
+    y.push_back(7.3F * std::sin(az));
+    z.push_back(-2.9F + 0.7F * static_cast<float>(k) / 39.0F);
+  }
+  std::vector<std::uint8_t> valid(x.size(), 1), labels(x.size(), 0);
+  FallbackConfig cfg;
+  cfg.sensor_height = 3.5F;
+  FallbackSegmenter seg(cfg);
+  (void)seg.segment(x, y, z, valid, labels);
+  std::size_t near = 0, near_ground = 0, all_ground = 0;
+  for (std::size_t i = 0; i < road; ++i) {
+    all_ground += labels[i] == 1 ? 1U : 0U;
+    const float r = std::hypot(x[i], y[i]);
+    if (r < 12.4F && std::atan2(y[i], x[i]) < 22.5F * kDeg && y[i] >= 0.0F) {
+      ++near;
+      near_ground += labels[i] == 1 ? 1U : 0U;
+    }
+  }
+  ASSERT_GT(near, 100U);
+  EXPECT_GE(static_cast<double>(near_ground), 0.99 * static_cast<double>(near));
+  EXPECT_GE(static_cast<double>(all_ground), 0.99 * static_cast<double>(road));
 }
 
 // --- synthetic scenes with known answers ---------------------------------------------------

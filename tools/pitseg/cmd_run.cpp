@@ -96,7 +96,7 @@ int run(const RunOptions& o) {
   LabelFolderWriter writer(o.out);
   std::vector<std::uint8_t> labels(core::kMaxPointsPerFrame);
   std::vector<Vertex2> polygon;
-  std::map<std::string, std::size_t> fallback_reasons, stage2_notes;
+  std::map<std::string, std::size_t> fallback_reasons, failure_notes, stage2_notes;
   std::vector<double> t_total, t_deskew, t_roi, t_reg, t_bg, t_fb;
   std::size_t frames = 0, registered = 0, stage2 = 0;
   const auto bytes = std::filesystem::file_size(rec.lidar);
@@ -122,6 +122,7 @@ int run(const RunOptions& o) {
     if (polygon.size() >= 3) writer.write_roi(row.frame, polygon);
     ++frames;
     if (row.fallback) ++fallback_reasons[core::to_string(r.fallback)];
+    if (r.fallback == core::FallbackReason::kRegistrationFailed) ++failure_notes[r.registration.reason];
     if (r.registration.stage1_ok) ++registered;
     if (r.registration.stage2_ok) {
       ++stage2;
@@ -148,6 +149,7 @@ int run(const RunOptions& o) {
               frames - [&] { std::size_t n = 0; for (auto& [k, v] : fallback_reasons) n += v; return n; }(),
               registered, stage2);
   for (const auto& [k, v] : fallback_reasons) std::printf("  fallback: %-22s %zu frames\n", k.c_str(), v);
+  for (const auto& [k, v] : failure_notes) std::printf("    registration failed, %s: %zu frames\n", k.c_str(), v);
   for (const auto& [k, v] : stage2_notes) std::printf("  %s: %zu frames\n", k.c_str(), v);
   std::printf("  core time per frame (ms)   median    p99    max\n");
   auto line = [](const char* name, const std::vector<double>& v) {

@@ -154,5 +154,39 @@ TEST(MapBuilder, SmallFlatPatchStandingOnNothingIsGround) {
   EXPECT_EQ(cell(b, 15.25, 0.25).cls, core::CellClass::kGround) << "the ground around it";
 }
 
+// Far out the survey's attitude and angular errors thicken the ground layer past the ground
+// band, and its top is labelled non-ground. That tail, with ground all around it, does not make
+// the cells mixed; an object standing well above the ground in a cell still does.
+TEST(MapBuilder, ThickGroundLayerIsGroundNotMixed) {
+  Pts pts;
+  // Flat ground whose returns scatter over 0.24 m in height (a deterministic spread per column).
+  for (float x = 10.0F; x < 40.0F; x += 0.1F) {
+    for (float y = -10.0F; y < 10.0F; y += 0.1F) {
+      const auto i = static_cast<int>(std::lround(x * 10.0F)), j = static_cast<int>(std::lround(y * 10.0F));
+      pts.emplace_back(x, y, 0.06F * static_cast<float>(((i * 7 + j * 3) % 5 + 5) % 5));
+    }
+  }
+  // A 0.3 m box, 0.8 m tall, on that ground.
+  for (float z = 0.3F; z < 0.8F; z += 0.05F) {
+    for (float t = 0.0F; t < 0.3F; t += 0.05F) {
+      pts.emplace_back(20.1F + t, 5.1F, z);
+      pts.emplace_back(20.1F, 5.1F + t, z);
+    }
+  }
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  int mixed = 0, cells = 0;
+  for (double x = 12.25; x < 38.0; x += 0.5) {
+    for (double y = -8.75; y < 9.0; y += 0.5) {
+      if (std::abs(x - 20.25) < 1.5 && std::abs(y - 5.25) < 1.5) continue;  // around the box
+      ++cells;
+      const core::CellClass c = cell(b, x, y).cls;
+      EXPECT_NE(c, core::CellClass::kNonGround) << "x = " << x << ", y = " << y;
+      if (c == core::CellClass::kMixed) ++mixed;
+    }
+  }
+  EXPECT_EQ(mixed, 0) << "of " << cells << " cells of thick ground";
+  EXPECT_EQ(cell(b, 20.25, 5.25).cls, core::CellClass::kMixed) << "the box on the ground";
+}
+
 }  // namespace
 }  // namespace pitseg::tools::map

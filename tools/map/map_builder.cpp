@@ -433,11 +433,6 @@ void MapBuilder::Impl::cell_layers() {
       cl.ggy = static_cast<float>(plane[2]);
       cl.gvar = static_cast<float>(std::max(ss / ng, 1e-4));
     }
-    // A few stray non-ground points (dust, a bird, multipath) do not make a road cell mixed.
-    const bool structure = nn >= 3 && 5 * nn >= ng + nn;
-    cl.cls = static_cast<std::uint8_t>(ng > 0 && structure ? core::CellClass::kMixed
-                                       : ng > 0            ? core::CellClass::kGround
-                                                           : core::CellClass::kNonGround);
     if (nn >= 3) {
       std::vector<float> hz;
       hz.reserve(static_cast<std::size_t>(nn));
@@ -448,6 +443,29 @@ void MapBuilder::Impl::cell_layers() {
       std::nth_element(hz.begin(), q, hz.end());
       cl.zstruct = *q;
     }
+    // A few stray non-ground points (dust, a bird, multipath) do not make a road cell mixed.
+    bool structure = nn >= 3 && 5 * nn >= ng + nn;
+    // Nor does the upper tail of the ground layer itself: far out, attitude and angular errors
+    // thicken the layer past the band, and its top is labelled non-ground. Non-ground points are
+    // structure on the ground (a berm toe, an object, an overhang) when they stand a road edge's
+    // rise above the ground, or when the structure goes on beside the cell (a neighbour that is
+    // not ground); a tail that does neither lies on ground all around.
+    if (structure && ng > 0 && !(cl.zstruct > cl.gz + config.boundary_rise)) {
+      bool beside = false;
+      for (int dy = -1; dy <= 1 && !beside; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+          if (nb != nullptr && nb != &cl && !nb->ground_region) {
+            beside = true;
+            break;
+          }
+        }
+      }
+      structure = beside;
+    }
+    cl.cls = static_cast<std::uint8_t>(ng > 0 && structure ? core::CellClass::kMixed
+                                       : ng > 0            ? core::CellClass::kGround
+                                                           : core::CellClass::kNonGround);
   }
 }
 

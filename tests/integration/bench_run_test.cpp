@@ -3,6 +3,9 @@
 // No timing assertions beyond generous bounds.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <string>
+
 #include "bench/bench.hpp"
 #include "support/daemon_recording.hpp"
 #include "support/temp_dir.hpp"
@@ -63,6 +66,23 @@ TEST(BenchRun, SpawnedDaemonWithFaultsAccountsForEveryFrame) {
   EXPECT_TRUE(fs::exists(o.out / "latency.png"));
   EXPECT_TRUE(fs::exists(o.out / "report.json"));
   EXPECT_GT(fs::file_size(o.out / "pitsegd.log"), 0U);
+  // Where the latency went: the frames at or below the median and the slowest 1 %, their parts
+  // from the daemon's slot metadata (the segment time is part of every published frame's).
+  EXPECT_GE(r.typical.n, r.e2e.n / 2);
+  EXPECT_GE(r.slowest.n, 1U);
+  EXPECT_LE(r.typical.e2e, r.slowest.e2e);
+  EXPECT_GT(r.typical.segment, 0.0);
+  EXPECT_LE(r.typical.segment, r.typical.e2e);
+  EXPECT_NEAR(r.slowest.queue + r.slowest.nav_wait + r.slowest.segment + r.slowest.handoff + r.slowest.other,
+              r.slowest.e2e, 1e-9);
+  // ... and one row per frame seen.
+  std::ifstream csv(o.out / "frames.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line.rfind("pass,frame,e2e_ms,in_daemon_ms,queue_ms,nav_wait_ms,segment_ms,", 0), 0U) << line;
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, r.frames_seen);
 }
 
 // A daemon that cannot start is a clear error, not a hang.

@@ -98,6 +98,34 @@ TEST(PriorMap, LoadsNearTilesEvictsFarOnesAndStaysBounded) {
   EXPECT_FALSE(map.cell(0.0F, 0.0F).loaded());
 }
 
+TEST(PriorMap, PrefetchBetweenFramesKeepsTileLoadsOffTheFrames) {
+  // As pitsegd drives it: each frame's own update(), then a small prefetch after publishing.
+  // Driving 2 km at 30 km/h (0.83 m a frame), no frame loads a tile itself (that load would be
+  // on the latency path), and no tile is loaded twice (the prefetch's margin and the eviction's
+  // hysteresis keep them from undoing each other).
+  test::Road road;
+  test::MemoryTiles store;
+  const MapMetadata meta = test::build_map(road, store, 0, 2000, -16, 15.9, 0.5F, 64);
+  PriorMapConfig cfg;
+  cfg.window_tiles = 9;
+  cfg.load_radius = 100.0;
+  PriorMap map(meta, store, cfg);
+  (void)map.load_all_near(0.0, 0.0);  // start-up
+  std::size_t frame_loads = 0, loads = map.tiles_loaded(), evictions = 0;
+  for (double x = 0; x < 1900; x += 0.83) {
+    const MapUpdate f = map.update(x, 0.0);
+    frame_loads += f.loaded;
+    evictions += f.evicted;
+    const MapUpdate p = map.update(x, 0.0, 2);
+    loads += p.loaded + f.loaded;
+    evictions += p.evicted;
+    ASSERT_TRUE(map.cell(static_cast<float>(x + 90.0), 0.2F).loaded()) << x;
+  }
+  EXPECT_EQ(frame_loads, 0U);
+  EXPECT_EQ(loads, meta.tiles.size());  // every tile of the road once
+  EXPECT_EQ(evictions + map.tiles_loaded(), loads);
+}
+
 TEST(PriorMap, CorruptTileIsNamedAndTheRestServes) {
   test::Road road;
   test::MemoryTiles store;

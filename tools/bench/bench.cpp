@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <fstream>
 #include <memory>
@@ -498,6 +499,39 @@ BenchReport run_bench(const BenchOptions& o) {
     }
   }
   rep.e2e = latency_stats(rep.e2e_ms);
+  {
+    auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
+    auto add = [&](LatencyBreakdown& b, const SeenFrame& f, double e2e) {
+      ++b.n;
+      b.fallback_frames += f.fallback_reason != 0 ? 1U : 0U;
+      b.e2e += e2e;
+      b.queue += ms(f.t_queue_ns);
+      b.nav_wait += ms(f.t_nav_wait_ns);
+      b.segment += ms(f.t_total_ns);
+      b.deskew += ms(f.t_deskew_ns);
+      b.map += ms(f.t_map_ns);
+      b.roi += ms(f.t_roi_ns);
+      b.registration += ms(f.t_registration_ns);
+      b.background += ms(f.t_background_ns);
+      b.fallback += ms(f.t_fallback_ns);
+      b.handoff += ms(f.t_handoff_ns);
+    };
+    for (const SeenFrame& f : mon.frames) {
+      if (!f.matched || f.sent.last_sent_real_ns == 0) continue;
+      const double e2e = ms(f.publish_real_ns - f.sent.last_sent_real_ns);
+      if (e2e <= rep.e2e.p50) add(rep.typical, f, e2e);
+      if (e2e >= rep.e2e.p99) add(rep.slowest, f, e2e);
+    }
+    for (LatencyBreakdown* b : {&rep.typical, &rep.slowest}) {
+      if (b->n == 0) continue;
+      const double n = static_cast<double>(b->n);
+      for (double* v : {&b->e2e, &b->queue, &b->nav_wait, &b->segment, &b->deskew, &b->map, &b->roi,
+                        &b->registration, &b->background, &b->fallback, &b->handoff}) {
+        *v /= n;
+      }
+      b->other = b->e2e - b->queue - b->nav_wait - b->segment - b->handoff;
+    }
+  }
   rep.consumer = latency_stats(consumer_ms);
   rep.in_daemon = latency_stats(daemon_ms);
   rep.truth_frames = mon.truth_frames;
@@ -552,6 +586,7 @@ BenchReport run_bench(const BenchOptions& o) {
   if (!o.out.empty()) {
     write_latency_png(o.out / "latency.png", rep.e2e_ms, "pitseg bench: last packet sent -> labels in shm");
     write_report_json(o.out / "report.json", rep);
+    write_frames_csv(o.out / "frames.csv", mon.frames);
   }
   return rep;
 }
@@ -596,6 +631,25 @@ void json_lat(std::FILE* f, const char* name, const LatencyStats& s) {
 }
 
 }  // namespace
+
+void write_frames_csv(const fs::path& path, const std::vector<SeenFrame>& frames) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) throw std::runtime_error("cannot write " + path.string());
+  std::fputs("pass,frame,e2e_ms,in_daemon_ms,queue_ms,nav_wait_ms,segment_ms,deskew_ms,map_ms,roi_ms,"
+             "registration_ms,background_ms,fallback_ms,handoff_ms,fallback_reason,flags\n", f);
+  auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
+  for (const SeenFrame& s : frames) {
+    const double e2e = s.matched && s.sent.last_sent_real_ns != 0 ? ms(s.publish_real_ns - s.sent.last_sent_real_ns)
+                                                                 : std::numeric_limits<double>::quiet_NaN();
+    std::fprintf(f, "%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u,0x%x\n",
+                 s.matched ? s.sent.loop : 0U, static_cast<unsigned long long>(s.frame_sequence), e2e,
+                 ms(s.publish_real_ns - s.host_last_real_ns), ms(s.t_queue_ns), ms(s.t_nav_wait_ns), ms(s.t_total_ns),
+                 ms(s.t_deskew_ns), ms(s.t_map_ns), ms(s.t_roi_ns), ms(s.t_registration_ns),
+                 ms(s.t_background_ns), ms(s.t_fallback_ns), ms(s.t_handoff_ns),
+                 static_cast<unsigned>(s.fallback_reason), s.flags);
+  }
+  std::fclose(f);
+}
 
 void write_report_json(const fs::path& path, const BenchReport& r) {
   std::FILE* f = std::fopen(path.string().c_str(), "w");
@@ -685,6 +739,16 @@ void print_report(std::FILE* out, const BenchReport& r) {
   line("last packet sent -> labels in shm", r.e2e);
   line("last packet sent -> copied by the bench", r.consumer);
   line("daemon: last packet received -> published", r.in_daemon);
+  auto split = [&](const char* name, const LatencyBreakdown& b) {
+    if (b.n == 0) return;
+    std::fprintf(out, "  %-18s %4llu frames: %6.2f ms = queue %.2f + nav wait %.2f + segment %.2f (deskew %.2f, map %.2f, "
+                      "roi %.2f, registration %.2f, background %.2f, fallback %.2f; %llu fell back) + hand-off %.2f + "
+                      "other %.2f\n",
+                 name, u(b.n), b.e2e, b.queue, b.nav_wait, b.segment, b.deskew, b.map, b.roi, b.registration,
+                 b.background, b.fallback, u(b.fallback_frames), b.handoff, b.other);
+  };
+  split("median and faster", r.typical);
+  split("slowest 1 %", r.slowest);
   const pitseg_status& s = r.final_status;
   std::fprintf(out, "\n  frames   sent %llu, daemon received %llu = published %llu + skipped %llu + dropped %llu (%s); "
                     "never received %lld\n",

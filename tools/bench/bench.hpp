@@ -71,6 +71,14 @@ struct FaultResult {
   std::string why;                  ///< failed criteria
 };
 
+/// Where the latency of a group of frames went, means in ms, from the daemon's slot metadata;
+/// "other" is the rest of last packet sent -> labels in shm (socket, assembly, writing the slot).
+struct LatencyBreakdown {
+  std::uint64_t n = 0, fallback_frames = 0;
+  double e2e = 0.0, queue = 0.0, nav_wait = 0.0, segment = 0.0, deskew = 0.0, map = 0.0, roi = 0.0,
+         registration = 0.0, background = 0.0, fallback = 0.0, handoff = 0.0, other = 0.0;
+};
+
 struct BenchReport {
   std::string recording;
   std::string daemon;               ///< command line or "attached"
@@ -82,6 +90,8 @@ struct BenchReport {
   LatencyStats consumer;            ///< last packet sent -> the bench's copy complete
   LatencyStats in_daemon;           ///< daemon: last packet received -> published
   std::vector<double> e2e_ms;
+  LatencyBreakdown typical;         ///< the frames at or below the median e2e latency
+  LatencyBreakdown slowest;         ///< the slowest 1 % (at or above the p99)
   bool have_status = false;
   pitseg_status final_status{};
   bool accounted = false;           ///< received == published + skipped + dropped
@@ -113,6 +123,8 @@ struct BenchReport {
 [[nodiscard]] std::string flag_words(std::uint32_t flags);
 void print_report(std::FILE* out, const BenchReport& r);
 void write_report_json(const std::filesystem::path& path, const BenchReport& r);
+/// One row per frame seen in shared memory: latency and where it went (docs/bench.md).
+void write_frames_csv(const std::filesystem::path& path, const std::vector<SeenFrame>& frames);
 /// Latency histogram picture (OpenCV): bars per bin with p50/p99 marked.
 void write_latency_png(const std::filesystem::path& path, const std::vector<double>& ms, const std::string& title);
 

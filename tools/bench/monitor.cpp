@@ -76,6 +76,17 @@ void Monitor::run() {
         f.packets_missing = copy.meta.packets_missing;
         f.host_last_real_ns = copy.meta.host_last_real_ns;
         f.publish_real_ns = copy.meta.publish_real_ns;
+        f.t_queue_ns = copy.meta.t_queue_ns;
+        f.t_nav_wait_ns = copy.meta.t_nav_wait_ns;
+        f.t_total_ns = copy.meta.t_total_ns;
+        f.t_deskew_ns = copy.meta.t_deskew_ns;
+        f.t_map_ns = copy.meta.t_map_ns;
+        f.t_roi_ns = copy.meta.t_roi_ns;
+        f.t_registration_ns = copy.meta.t_registration_ns;
+        f.t_background_ns = copy.meta.t_background_ns;
+        f.t_fallback_ns = copy.meta.t_fallback_ns;
+        f.t_handoff_ns = copy.meta.t_handoff_ns;
+        f.fallback_reason = copy.meta.fallback_reason;
         if (c_.log != nullptr) {
           if (const auto sent = c_.log->find(f.stamp_us)) {
             f.matched = true;

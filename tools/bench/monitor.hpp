@@ -35,6 +35,18 @@ struct SeenFrame {
   bool scored = false;                 ///< its truth frame was found and scored
   core::Confusion roi;                 ///< scored: this frame's scope A (inside the true road)
   core::Confusion all;                 ///< scored: scope B (all valid points)
+  // The daemon's own account of the frame (slot metadata), for the latency breakdown.
+  std::int64_t t_queue_ns = 0;         ///< frame complete -> the core took it
+  std::int64_t t_nav_wait_ns = 0;      ///< the core waited for nav to cover the frame
+  std::int64_t t_total_ns = 0;         ///< segment()
+  std::int64_t t_deskew_ns = 0;
+  std::int64_t t_map_ns = 0;           ///< tiles around the vehicle (a load that was not prefetched shows here)
+  std::int64_t t_roi_ns = 0;
+  std::int64_t t_registration_ns = 0;
+  std::int64_t t_background_ns = 0;
+  std::int64_t t_fallback_ns = 0;
+  std::int64_t t_handoff_ns = 0;       ///< core done -> the publisher started
+  std::uint8_t fallback_reason = 0;
 };
 
 /// A status block as the bench saw it change.

@@ -48,14 +48,16 @@ PriorMap::Slot* PriorMap::slot(TileKey k) const noexcept {
   return s;
 }
 
-MapUpdate PriorMap::update(double x, double y) { return refresh(x, y, config_.max_loads_per_update); }
-
-MapUpdate PriorMap::load_all_near(double x, double y) {
-  return refresh(x, y, window_.size());
+MapUpdate PriorMap::update(double x, double y) {
+  return refresh(x, y, config_.max_loads_per_update, config_.load_radius);
 }
 
-MapUpdate PriorMap::refresh(double x, double y, std::size_t budget) {
-  const MapUpdate u = refresh_window(x, y, budget);
+MapUpdate PriorMap::load_all_near(double x, double y) {
+  return refresh(x, y, window_.size(), config_.load_radius + config_.prefetch_margin);
+}
+
+MapUpdate PriorMap::refresh(double x, double y, std::size_t budget, double load_radius) {
+  const MapUpdate u = refresh_window(x, y, budget, load_radius);
   rebuild_resident();
   return u;
 }
@@ -67,7 +69,7 @@ void PriorMap::rebuild_resident() noexcept {
   }
 }
 
-MapUpdate PriorMap::refresh_window(double x, double y, std::size_t budget) {
+MapUpdate PriorMap::refresh_window(double x, double y, std::size_t budget, double load_radius) {
   MapUpdate u;
   // Tile keys are 32-bit: a position this far out (or not a number) is off every map, and the
   // window arithmetic below stays far from overflow.
@@ -117,8 +119,9 @@ MapUpdate PriorMap::refresh_window(double x, double y, std::size_t budget) {
       const double dx = std::max({k.tx * s - x, 0.0, x - (k.tx + 1) * s});
       const double dy = std::max({k.ty * s - y, 0.0, y - (k.ty + 1) * s});
       const double d2 = dx * dx + dy * dy;
-      const bool in_range = d2 <= config_.load_radius * config_.load_radius;
-      if (sl.used && !in_range) {
+      const double keep = config_.load_radius + config_.prefetch_margin;
+      const bool in_range = d2 <= load_radius * load_radius;
+      if (sl.used && d2 > keep * keep) {
         sl = Slot{};
         ++u.evicted;
         --loaded_count_;

@@ -54,6 +54,11 @@ struct PriorMapConfig {
   double load_radius = 160.0;       ///< tiles within this distance of the vehicle are loaded
   std::size_t window_tiles = 9;     ///< window side in tiles (bounds memory: window² tiles)
   std::size_t max_loads_per_update = 2;  ///< bounds the work of one update()
+  /// A prefetch (update() with a budget, between frames, and load_all_near()) also loads tiles up
+  /// to this much beyond load_radius, so a tile is on hand before a frame's own update() needs it
+  /// (a load there is on the latency path). Tiles are evicted only beyond load_radius +
+  /// prefetch_margin, so the two never load and evict the same tile in turn.
+  double prefetch_margin = 24.0;
 };
 
 /// A cell as the runtime sees it.
@@ -101,8 +106,11 @@ class PriorMap {
   /// Re-centres the window on (x, y) and loads/evicts tiles. A corrupt or missing tile is
   /// recorded in errors() once and never retried; the rest of the map serves.
   MapUpdate update(double x, double y);
-  /// The same with an explicit budget of tile loads.
-  MapUpdate update(double x, double y, std::size_t budget) { return refresh(x, y, budget); }
+  /// A prefetch: the same with an explicit budget of tile loads, out to load_radius +
+  /// prefetch_margin.
+  MapUpdate update(double x, double y, std::size_t budget) {
+    return refresh(x, y, budget, config_.load_radius + config_.prefetch_margin);
+  }
   /// Loads every in-range tile at once (offline tools, start-up).
   MapUpdate load_all_near(double x, double y);
 
@@ -212,8 +220,8 @@ class PriorMap {
     std::unique_ptr<MapTile> tile;
   };
   [[nodiscard]] Slot* slot(TileKey k) const noexcept;
-  MapUpdate refresh(double x, double y, std::size_t budget);
-  MapUpdate refresh_window(double x, double y, std::size_t budget);
+  MapUpdate refresh(double x, double y, std::size_t budget, double load_radius);
+  MapUpdate refresh_window(double x, double y, std::size_t budget, double load_radius);
   void rebuild_resident() noexcept;
 
   MapMetadata meta_;

@@ -276,6 +276,46 @@ TEST(SimWorld, BranchesOpenTheirParentsBermAndPuddlesAreWater) {
   EXPECT_GT(ramp.elevation(300.0), 20.0);
 }
 
+// Where roads meet, the off-road ground blends the side profiles of both roads; it must still
+// meet each running surface without a step. The ramp's berm used to lift main's shoulder by its
+// share of the blend: a 0.2 m cliff at the road edge in the T's corners.
+TEST(SimWorld, GroundMeetsTheRoadEdgeWithoutAStepAtJunctions) {
+  const Scenario sc = load_scenario(test::scenario_path("intersection_ramp"));
+  const RoadNetwork net(sc.roads, hash_seed(sc.seed, 0x5011D));
+  const TerrainModel tm(sc, net, hash_seed(sc.seed, 0x5011D));
+  const Road& main = net.road("main");
+  const Road& ramp = net.road("ramp");
+  double worst = 0.0;
+  int edges = 0;
+  auto probe = [&](const Road& road, double s, int side) {
+    // From the centre line outwards to the first sample off the running surface.
+    constexpr double kDe = 0.01;
+    double prev_z = 0.0;
+    bool prev_road = false;
+    for (double e = road.half_width(s, side) - 1.0; e < road.half_width(s, side) + 3.0; e += kDe) {
+      double x = 0, y = 0;
+      road.to_world(s, side * e, x, y);
+      const TerrainSample t = tm.sample(x, y);
+      const bool on_road = running_surface(t.sem);
+      if (prev_road && !on_road) {
+        worst = std::max(worst, std::abs(t.z - prev_z));
+        ++edges;
+        return;
+      }
+      prev_road = on_road;
+      prev_z = t.z;
+    }
+  };
+  for (double s = 130.0; s <= 175.0; s += 1.0) probe(main, s, 1);  // main, where the ramp leaves
+  for (double s = 0.0; s <= 30.0; s += 1.0) {                       // the ramp's flared mouth
+    probe(ramp, s, 1);
+    probe(ramp, s, -1);
+  }
+  EXPECT_GT(edges, 25);  // both corners of the T, on both roads
+  // 1 cm apart on a road of a few % grade and mm roughness: anything over 2 cm is a step.
+  EXPECT_LT(worst, 0.02) << "height step at a road edge near the T, m";
+}
+
 TEST(SimWorld, TerrainBuildIsThreadCountIndependent) {
   const Scenario sc = load_scenario(test::scenario_path("narrow_curves"));
   const RoadNetwork net(sc.roads, 9);

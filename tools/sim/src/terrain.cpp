@@ -17,6 +17,7 @@ constexpr double kHintCell = 4.0;      // coarse station-hint grid, m
 constexpr std::uint8_t kToeBit = 0x40; // temporary flag during the build
 constexpr double kMicroWavelength = 0.15;
 constexpr double kBlendTau = 2.0;      // m: off-road profiles of roads this much farther fade out
+constexpr double kEdgeOwnership = 1e-3; // at its own edge a profile outweighs others ~1000:1
 constexpr double kLegWindow = 40.0;    // m: road legs this much farther than the nearest are kept
 
 enum Stream : std::uint64_t {
@@ -395,7 +396,11 @@ TerrainSample TerrainModel::sample_no_piles(double x, double y, const StationHin
     const double und_road = rk.spec().surface.undulation_m;
     const double amp = und_road + (scenario_.world.terrain_undulation_m - und_road) *
                                       smoothstep(shoulder, shoulder + 5.0, ek);
-    const double w = ck.side_weight * std::exp(-rel / kBlendTau);
+    // Each profile owns the ground at its own road's edge (its weight grows without bound
+    // there), so the blend meets every running surface without a step; with the distance weight
+    // alone a neighbour's berm lifted the whole shoulder at a junction, a cliff at the road edge.
+    const double own = smoothstep(0.0, kBlendTau, ek) + kEdgeOwnership;
+    const double w = ck.side_weight * std::exp(-rel / kBlendTau) / own;
     zsum += w * (z_edge + dz + amp * undulation);
     wsum += w;
     if (k == static_cast<std::size_t>(best)) {

@@ -520,6 +520,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       ++(ground ? rep.ground : rep.nonground);
     }
     complete_obstacles();
+    rep.times.fallback = s.now() - t5;  // the off-map points' time, whichever labelled them
   }
   rep.times.total = s.now() - t_start;
   return rep;

@@ -494,7 +494,12 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           best_d2 = d2;
         }
       };
-      for (int r = 1; r <= rmax && !best.loaded(); ++r) {  // square rings, nearest first
+      // Far off the map no block around holds ground: skip the (2 rmax + 1)² cells' search.
+      const float fx = std::floor(x * map_at.inv_cell), fy = std::floor(y * map_at.inv_cell);
+      const bool possible = !(std::abs(fx) < 1e8F && std::abs(fy) < 1e8F) ||
+                            map_at.ground_possible(static_cast<std::int32_t>(fx),
+                                                   static_cast<std::int32_t>(fy), rmax + 1);
+      for (int r = 1; possible && r <= rmax && !best.loaded(); ++r) {  // square rings, nearest first
         for (int d = -r; d <= r; ++d) {
           consider(d, -r);
           consider(d, r);

@@ -126,6 +126,40 @@ TEST(PriorMap, PrefetchBetweenFramesKeepsTileLoadsOffTheFrames) {
   EXPECT_EQ(evictions + map.tiles_loaded(), loads);
 }
 
+TEST(PriorMap, GroundPossibleNeverMissesGroundInTheSquare) {
+  // The coarse block test before the off-map neighbourhood search: "false" must be exact (no
+  // cell of the square has ground), checked by brute force around and beyond a mapped road.
+  test::Road road;
+  test::MemoryTiles store;
+  const MapMetadata meta = test::build_map(road, store, 0, 200, -16, 15.9, 0.5F, 64);
+  PriorMapConfig cfg;
+  cfg.max_loads_per_update = 100;
+  PriorMap map(meta, store, cfg);
+  (void)map.update(100.0, 0.0);
+  const PriorMap::Lookup at = map.lookup();
+  std::size_t skipped = 0, checked = 0;
+  for (std::int32_t gy = -80; gy <= 80; gy += 3) {
+    for (std::int32_t gx = -60; gx <= 480; gx += 7) {
+      for (const std::int32_t r : {1, 4, 9}) {
+        bool any = false;
+        for (std::int32_t dy = -r; dy <= r && !any; ++dy) {
+          for (std::int32_t dx = -r; dx <= r && !any; ++dx) any = at.at(gx + dx, gy + dy).has_ground();
+        }
+        const bool possible = at.ground_possible(gx, gy, r);
+        ++checked;
+        if (!possible) {
+          ++skipped;
+          ASSERT_FALSE(any) << gx << "," << gy << " r " << r;
+        }
+        if (any) {
+          ASSERT_TRUE(possible) << gx << "," << gy << " r " << r;
+        }
+      }
+    }
+  }
+  EXPECT_GT(skipped, checked / 4);  // it does skip: most of this area is off the road
+}
+
 TEST(PriorMap, CorruptTileIsNamedAndTheRestServes) {
   test::Road road;
   test::MemoryTiles store;

@@ -47,7 +47,17 @@ void MapTile::pack_runtime() {
     r.cell_class = cell_class[i];
     r.flags = flags[i];
   }
+  const std::uint32_t b = block_cells();
+  const std::uint32_t nb = b == 0 ? 0 : cells / b;
+  ground_blocks.assign(std::size_t{nb} * nb, 0);
+  for (std::uint32_t y = 0; y < cells; ++y) {
+    for (std::uint32_t x = 0; x < cells; ++x) {
+      if (!std::isnan(ground_z[std::size_t{y} * cells + x])) ground_blocks[std::size_t{y / b} * nb + x / b] = 1;
+    }
+  }
 }
+
+std::uint32_t MapTile::block_cells() const noexcept { return std::min(cells, kGroundBlockCells); }
 
 namespace {
 

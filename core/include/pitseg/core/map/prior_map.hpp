@@ -164,6 +164,29 @@ class PriorMap {
       };
       return at(floor_int(fx), floor_int(fy));
     }
+    /// False when no cell of the square (gx ± r, gy ± r) has ground; true when one may (a
+    /// coarse test over the tiles' ground_blocks: a few look-ups instead of (2r + 1)²).
+    [[nodiscard]] bool ground_possible(std::int32_t gx, std::int32_t gy, std::int32_t r) const noexcept {
+      constexpr std::int32_t kLimit = std::int32_t{1} << 29;
+      if (!(gx > -kLimit && gx < kLimit && gy > -kLimit && gy < kLimit && r >= 0 && r < 1024)) return true;
+      const std::int32_t cells = std::int32_t{1} << shift;
+      const std::int32_t b = std::min<std::int32_t>(cells, static_cast<std::int32_t>(kGroundBlockCells));
+      const std::int32_t nb = cells / b;
+      auto fdiv = [](std::int32_t v, std::int32_t d) { return v >= 0 ? v / d : -((-v + d - 1) / d); };
+      for (std::int32_t by = fdiv(gy - r, b); by <= fdiv(gy + r, b); ++by) {
+        for (std::int32_t bx = fdiv(gx - r, b); bx <= fdiv(gx + r, b); ++bx) {
+          const std::int32_t cx0 = bx * b, cy0 = by * b;  // the block's first cell
+          const auto ix = static_cast<std::uint32_t>((cx0 >> shift) - wx0);
+          const auto iy = static_cast<std::uint32_t>((cy0 >> shift) - wy0);
+          if (ix >= n || iy >= n) continue;
+          const MapTile* t = resident[iy * n + ix].tile;
+          if (t == nullptr) continue;
+          const auto k = static_cast<std::size_t>(((cy0 & mask) / b) * nb + (cx0 & mask) / b);
+          if (t->ground_blocks[k] != 0) return true;
+        }
+      }
+      return false;
+    }
     [[nodiscard]] CellRef cell_at_index(std::int64_t gx, std::int64_t gy) const noexcept {
       constexpr std::int64_t kLimit = std::int64_t{1} << 30;
       if (!(gx > -kLimit && gx < kLimit && gy > -kLimit && gy < kLimit)) return {};

@@ -54,6 +54,9 @@ static_assert(sizeof(RuntimeCell) == 32);
 
 /// Raster layers of one tile, cells in row-major order (index = cy * cells + cx, cy north).
 /// All layers have cells*cells entries.
+/// Side of a ground_blocks block in cells (tiles smaller than this are one block).
+inline constexpr std::uint32_t kGroundBlockCells = 8;
+
 struct MapTile {
   TileKey key;
   std::uint32_t cells = 0;   ///< cells per side
@@ -75,6 +78,10 @@ struct MapTile {
   std::vector<BoundaryPoint> boundary;
   /// Runtime only (not stored): the layers the per-point look-up reads, packed (RuntimeCell).
   std::vector<RuntimeCell> runtime;
+  /// Runtime only: per block of kGroundBlockCells² cells, 1 when a cell in it has ground, so a
+  /// search for ground near a point off the map skips what holds none (row-major blocks).
+  std::vector<std::uint8_t> ground_blocks;
+  [[nodiscard]] std::uint32_t block_cells() const noexcept;
 
   /// Allocates every stored layer for n x n cells, filled with "unknown" (no runtime layer).
   void reset(TileKey k, std::uint32_t n, float cell);

@@ -167,6 +167,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       default: {
         const core::CellRef c = map.cell_at_index(ia, ib);
         if (c.loaded()) PITSEG_FUZZ_CHECK(c.index < c.tile->size());
+        // The coarse ground-block test never denies ground that is there.
+        const core::PriorMap::Lookup at = map.lookup();
+        const auto r = static_cast<std::int32_t>(op >> 2);
+        const bool possible = at.ground_possible(ia, ib, r);
+        if (c.has_ground()) PITSEG_FUZZ_CHECK(possible);
         break;
       }
     }

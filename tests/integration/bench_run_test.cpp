@@ -67,12 +67,12 @@ TEST(BenchRun, SpawnedDaemonWithFaultsAccountsForEveryFrame) {
   EXPECT_TRUE(fs::exists(o.out / "report.json"));
   EXPECT_GT(fs::file_size(o.out / "pitsegd.log"), 0U);
   // Where the latency went: the frames at or below the median and the slowest 1 %, their parts
-  // from the daemon's slot metadata (the segment time is part of every published frame's).
+  // from the daemon's slot metadata. (No part is bounded by the e2e figure here: with packets
+  // lost, a frame's last packet sent is not the one that completed it.)
   EXPECT_GE(r.typical.n, r.e2e.n / 2);
   EXPECT_GE(r.slowest.n, 1U);
   EXPECT_LE(r.typical.e2e, r.slowest.e2e);
   EXPECT_GT(r.typical.segment, 0.0);
-  EXPECT_LE(r.typical.segment, r.typical.e2e);
   EXPECT_NEAR(r.slowest.queue + r.slowest.nav_wait + r.slowest.segment + r.slowest.handoff + r.slowest.other,
               r.slowest.e2e, 1e-9);
   // ... and one row per frame seen.

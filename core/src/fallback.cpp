@@ -602,13 +602,18 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
       if (rg.sectors > 1) {
         for (const std::uint32_t t : {(s + 1U) % rg.sectors, (s + rg.sectors - 1U) % rg.sectors}) {
           const Patch* q = &patches_[rg.first_patch + t];
-          if (q->status == PatchStatus::kGround && (nside == 0 || side[0] != q)) side[nside++] = q;
+          // As for references: a line fit's borrowed tilt is not carried sideways.
+          if (q->status == PatchStatus::kGround && q->tilt_known && (nside == 0 || side[0] != q)) {
+            side[nside++] = q;
+          }
         }
       }
-      const bool use_ref = usable && (ref.plane != nullptr || nside == 0);
       for (std::uint32_t j = begin; j < end; ++j) {
-        float zg = use_ref ? predict(ref, px[j], py[j], pr[j]).z : kNoGround;
-        for (std::uint32_t t = 0; t < nside; ++t) zg = std::min(zg, beside(*side[t], px[j], py[j]));
+        float zs = kNoGround;
+        for (std::uint32_t t = 0; t < nside; ++t) zs = std::min(zs, beside(*side[t], px[j], py[j]));
+        // The prior (ref.plane == nullptr) only where no measured ground beside is near enough.
+        const bool use_ref = usable && (ref.plane != nullptr || !(zs < kNoGround));
+        const float zg = use_ref ? std::min(zs, predict(ref, px[j], py[j], pr[j]).z) : zs;
         const bool g = (flags[j] & kVertical) == 0 && zg < kNoGround && pz[j] - zg < band;
         out[order[j]] = g ? 1 : 2;
         extrapolated += g ? 1U : 0U;

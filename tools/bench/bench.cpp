@@ -643,7 +643,9 @@ void write_frames_csv(const fs::path& path, const std::vector<SeenFrame>& frames
                                                                  : std::numeric_limits<double>::quiet_NaN();
     std::fprintf(f, "%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u,0x%x\n",
                  s.matched ? s.sent.loop : 0U, static_cast<unsigned long long>(s.frame_sequence), e2e,
-                 ms(s.publish_real_ns - s.host_last_real_ns), ms(s.t_queue_ns), ms(s.t_nav_wait_ns), ms(s.t_total_ns),
+                 s.host_last_real_ns > 0 ? ms(s.publish_real_ns - s.host_last_real_ns)
+                                         : std::numeric_limits<double>::quiet_NaN(),
+                 ms(s.t_queue_ns), ms(s.t_nav_wait_ns), ms(s.t_total_ns),
                  ms(s.t_deskew_ns), ms(s.t_map_ns), ms(s.t_roi_ns), ms(s.t_registration_ns),
                  ms(s.t_background_ns), ms(s.t_fallback_ns), ms(s.t_handoff_ns),
                  static_cast<unsigned>(s.fallback_reason), s.flags);

@@ -119,7 +119,7 @@ MapUpdate PriorMap::refresh_window(double x, double y, std::size_t budget, doubl
       const double dx = std::max({k.tx * s - x, 0.0, x - (k.tx + 1) * s});
       const double dy = std::max({k.ty * s - y, 0.0, y - (k.ty + 1) * s});
       const double d2 = dx * dx + dy * dy;
-      const double keep = config_.load_radius + config_.prefetch_margin;
+      const double keep = config_.load_radius + config_.prefetch_margin + 0.5 * s;
       const bool in_range = d2 <= load_radius * load_radius;
       if (sl.used && d2 > keep * keep) {
         sl = Slot{};

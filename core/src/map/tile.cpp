@@ -48,7 +48,7 @@ void MapTile::pack_runtime() {
     r.flags = flags[i];
   }
   const std::uint32_t b = block_cells();
-  const std::uint32_t nb = b == 0 ? 0 : cells / b;
+  const std::uint32_t nb = b == 0 ? 0 : (cells + b - 1) / b;  // a map's tiles: a power of two
   ground_blocks.assign(std::size_t{nb} * nb, 0);
   for (std::uint32_t y = 0; y < cells; ++y) {
     for (std::uint32_t x = 0; x < cells; ++x) {

@@ -92,9 +92,8 @@ struct SegmenterConfig {
   }();
 };
 
-/// Per-stage wall times, nanoseconds (zero without a clock).
-/// Wall time per stage, ns. fallback: the points off the map, whichever labelled them (the
-/// map-free segmenter, or the ground continued from the map's edge).
+/// Per-stage wall times, nanoseconds (zero without a clock). fallback: the points off the map,
+/// whichever labelled them (the map-free segmenter, or the ground continued from the map's edge).
 struct StageTimes {
   std::int64_t deskew = 0, map = 0, roi = 0, registration = 0, background = 0, fallback = 0,
                total = 0;

@@ -56,8 +56,9 @@ struct PriorMapConfig {
   std::size_t max_loads_per_update = 2;  ///< bounds the work of one update()
   /// A prefetch (update() with a budget, between frames, and load_all_near()) also loads tiles up
   /// to this much beyond load_radius, so a tile is on hand before a frame's own update() needs it
-  /// (a load there is on the latency path). Tiles are evicted only beyond load_radius +
-  /// prefetch_margin, so the two never load and evict the same tile in turn.
+  /// (a load there is on the latency path). Tiles are evicted only half a tile beyond that, so
+  /// a vehicle standing or shunting near the prefetch's edge does not load and evict one tile
+  /// in turn.
   double prefetch_margin = 24.0;
 };
 

@@ -52,11 +52,11 @@ struct RuntimeCell {
 };
 static_assert(sizeof(RuntimeCell) == 32);
 
-/// Raster layers of one tile, cells in row-major order (index = cy * cells + cx, cy north).
-/// All layers have cells*cells entries.
 /// Side of a ground_blocks block in cells (tiles smaller than this are one block).
 inline constexpr std::uint32_t kGroundBlockCells = 8;
 
+/// Raster layers of one tile, cells in row-major order (index = cy * cells + cx, cy north).
+/// All layers have cells*cells entries.
 struct MapTile {
   TileKey key;
   std::uint32_t cells = 0;   ///< cells per side

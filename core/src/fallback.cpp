@@ -292,9 +292,7 @@ FallbackSegmenter::Prediction FallbackSegmenter::predict(const Reference& ref, f
   // clamped like the extrapolation along the ray: a steep-ish plane (accepted up to
   // max_ground_slope_deg, or a line fit whose tilt was borrowed) carried a few metres sideways to
   // the ray must not drop or lift the ground by more than max_grade allows.
-  const float bx = ux * ref.outer - q.cx, by = uy * ref.outer - q.cy;
-  const float lim = config_.max_grade * std::sqrt(bx * bx + by * by);
-  const float zb = q.cz + std::clamp(-(q.nx * bx + q.ny * by) / q.nz, -lim, lim);
+  const float zb = carried(q, ux * ref.outer, uy * ref.outer);
   const float slope =
       std::clamp(-(q.nx * ux + q.ny * uy) / q.nz, -config_.max_grade, config_.max_grade);
   p.gap = std::max(r - ref.outer, 0.0F);
@@ -302,14 +300,20 @@ FallbackSegmenter::Prediction FallbackSegmenter::predict(const Reference& ref, f
   return p;
 }
 
-// A neighbouring ground patch's surface continued sideways to (x, y): its plane from the inlier
-// centroid with the slope clamped to +-max_grade; kNoGround beyond max_extrapolation.
+// A ground patch's surface carried to (x, y): its plane from the inlier centroid, the height
+// change clamped to +-max_grade per metre.
+float FallbackSegmenter::carried(const Patch& q, float x, float y) const noexcept {
+  const float dx = x - q.cx, dy = y - q.cy;
+  const float lim = config_.max_grade * std::sqrt(dx * dx + dy * dy);
+  return q.cz + std::clamp(-(q.nx * dx + q.ny * dy) / q.nz, -lim, lim);
+}
+
+// A neighbouring ground patch's surface continued sideways to (x, y); kNoGround beyond
+// max_extrapolation.
 float FallbackSegmenter::beside(const Patch& q, float x, float y) const noexcept {
   const float dx = x - q.cx, dy = y - q.cy;
-  const float dist = std::sqrt(dx * dx + dy * dy);
-  if (dist > config_.max_extrapolation) return kNoGround;
-  const float lim = config_.max_grade * dist;
-  return q.cz + std::clamp(-(q.nx * dx + q.ny * dy) / q.nz, -lim, lim);
+  if (dx * dx + dy * dy > config_.max_extrapolation * config_.max_extrapolation) return kNoGround;
+  return carried(q, x, y);
 }
 
 void FallbackSegmenter::fit_patch(std::uint32_t ring, std::uint32_t sector,

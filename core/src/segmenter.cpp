@@ -409,6 +409,14 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     const float ray_step = 2.0F * cell_size;
     const int ray_steps = static_cast<int>(std::max(config_.extrapolate_ray_max, 0.0F) / ray_step);
     const int base_steps = std::max(1, static_cast<int>(config_.extrapolate_baseline / ray_step));
+    auto label_off_map = [&](std::uint32_t i, bool ground) {
+      labels[i] = static_cast<std::uint8_t>(
+          static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) |
+          (labels[i] & kLabelRoiBit));
+      --rep.unclassified;
+      ++(ground ? rep.ground : rep.nonground);
+      ++rep.extrapolated;
+    };
     auto extrapolate_along_ray = [&](std::uint32_t i) {
       const float x = s.mx[i], y = s.my[i], z = s.mz[i];
       const float ux = sx - x, uy = sy - y;
@@ -474,12 +482,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           s.low_idx.push_back(i);
         }
       }
-      labels[i] = static_cast<std::uint8_t>(
-          static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) |
-          (labels[i] & kLabelRoiBit));
-      --rep.unclassified;
-      ++(ground ? rep.ground : rep.nonground);
-      ++rep.extrapolated;
+      label_off_map(i, ground);
     };
     for (std::uint32_t i : s.uncovered_idx) {
       const float x = s.mx[i], y = s.my[i], z = s.mz[i];
@@ -495,10 +498,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
         }
       };
       // Far off the map no block around holds ground: skip the (2 rmax + 1)² cells' search.
-      const float fx = std::floor(x * map_at.inv_cell), fy = std::floor(y * map_at.inv_cell);
-      const bool possible = !(std::abs(fx) < 1e8F && std::abs(fy) < 1e8F) ||
-                            map_at.ground_possible(static_cast<std::int32_t>(fx),
-                                                   static_cast<std::int32_t>(fy), rmax + 1);
+      const bool possible = map_at.ground_possible_near(x, y, rmax + 1);
       for (int r = 1; possible && r <= rmax && !best.loaded(); ++r) {  // square rings, nearest first
         for (int d = -r; d <= r; ++d) {
           consider(d, -r);
@@ -517,12 +517,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const float sigma = std::sqrt(base_var + best.rt().var) + 0.05F * dist;
       const float d = z - best.ground_at(x, y);
       const bool ground = d <= std::min(bg.k * sigma, bg.max_threshold) && d >= -bg.k_below * sigma;
-      ++rep.extrapolated;
-      labels[i] = static_cast<std::uint8_t>(
-          static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) |
-          (labels[i] & kLabelRoiBit));
-      --rep.unclassified;
-      ++(ground ? rep.ground : rep.nonground);
+      label_off_map(i, ground);
     }
     complete_obstacles();
     rep.times.fallback = s.now() - t5;  // the off-map points' time, whichever labelled them

@@ -100,6 +100,14 @@ const pitseg_status* status_after(const std::vector<StatusSample>& s, double t, 
   return s.empty() ? nullptr : &s.back().status;
 }
 
+double ms(std::int64_t ns) { return static_cast<double>(ns) * 1e-6; }
+
+// Last packet sent -> labels in shm, ms; NaN for a frame not matched to what was sent.
+double e2e_ms(const SeenFrame& f) {
+  return f.matched && f.sent.last_sent_real_ns != 0 ? ms(f.publish_real_ns - f.sent.last_sent_real_ns)
+                                                    : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
 
 LatencyStats latency_stats(std::vector<double> ms) {
@@ -490,7 +498,7 @@ BenchReport run_bench(const BenchOptions& o) {
     if (f.host_last_real_ns > 0) daemon_ms.push_back(static_cast<double>(f.publish_real_ns - f.host_last_real_ns) * 1e-6);
     if (!f.matched || f.sent.last_sent_real_ns == 0) continue;
     ++rep.frames_matched;
-    rep.e2e_ms.push_back(static_cast<double>(f.publish_real_ns - f.sent.last_sent_real_ns) * 1e-6);
+    rep.e2e_ms.push_back(e2e_ms(f));
     consumer_ms.push_back(static_cast<double>(f.read_real_ns - f.sent.last_sent_real_ns) * 1e-6);
     if (f.scored) {
       ++rep.scored_frames;
@@ -500,7 +508,6 @@ BenchReport run_bench(const BenchOptions& o) {
   }
   rep.e2e = latency_stats(rep.e2e_ms);
   {
-    auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
     auto add = [&](LatencyBreakdown& b, const SeenFrame& f, double e2e) {
       ++b.n;
       b.fallback_frames += f.fallback_reason != 0 ? 1U : 0U;
@@ -517,8 +524,8 @@ BenchReport run_bench(const BenchOptions& o) {
       b.handoff += ms(f.t_handoff_ns);
     };
     for (const SeenFrame& f : mon.frames) {
-      if (!f.matched || f.sent.last_sent_real_ns == 0) continue;
-      const double e2e = ms(f.publish_real_ns - f.sent.last_sent_real_ns);
+      const double e2e = e2e_ms(f);
+      if (std::isnan(e2e)) continue;
       if (e2e <= rep.e2e.p50) add(rep.typical, f, e2e);
       if (e2e >= rep.e2e.p99) add(rep.slowest, f, e2e);
     }
@@ -637,12 +644,9 @@ void write_frames_csv(const fs::path& path, const std::vector<SeenFrame>& frames
   if (f == nullptr) throw std::runtime_error("cannot write " + path.string());
   std::fputs("pass,frame,e2e_ms,in_daemon_ms,queue_ms,nav_wait_ms,segment_ms,deskew_ms,map_ms,roi_ms,"
              "registration_ms,background_ms,fallback_ms,handoff_ms,fallback_reason,flags\n", f);
-  auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
   for (const SeenFrame& s : frames) {
-    const double e2e = s.matched && s.sent.last_sent_real_ns != 0 ? ms(s.publish_real_ns - s.sent.last_sent_real_ns)
-                                                                 : std::numeric_limits<double>::quiet_NaN();
     std::fprintf(f, "%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u,0x%x\n",
-                 s.matched ? s.sent.loop : 0U, static_cast<unsigned long long>(s.frame_sequence), e2e,
+                 s.matched ? s.sent.loop : 0U, static_cast<unsigned long long>(s.frame_sequence), e2e_ms(s),
                  s.host_last_real_ns > 0 ? ms(s.publish_real_ns - s.host_last_real_ns)
                                          : std::numeric_limits<double>::quiet_NaN(),
                  ms(s.t_queue_ns), ms(s.t_nav_wait_ns), ms(s.t_total_ns),

@@ -108,6 +108,7 @@ MapUpdate PriorMap::refresh_window(double x, double y, std::size_t budget, doubl
     wy0_ = ny0;
   }
   const double s = meta_.tile_size();
+  const double keep = config_.load_radius + config_.prefetch_margin + 0.5 * s;  // then evicted
   // Nearest tiles first, so a tight budget loads what matters.
   std::vector<Want>& wants = wants_;
   wants.clear();
@@ -119,7 +120,6 @@ MapUpdate PriorMap::refresh_window(double x, double y, std::size_t budget, doubl
       const double dx = std::max({k.tx * s - x, 0.0, x - (k.tx + 1) * s});
       const double dy = std::max({k.ty * s - y, 0.0, y - (k.ty + 1) * s});
       const double d2 = dx * dx + dy * dy;
-      const double keep = config_.load_radius + config_.prefetch_margin + 0.5 * s;
       const bool in_range = d2 <= load_radius * load_radius;
       if (sl.used && d2 > keep * keep) {
         sl = Slot{};

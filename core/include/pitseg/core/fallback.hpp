@@ -165,6 +165,7 @@ class FallbackSegmenter {
   void fit_patch(std::uint32_t ring, std::uint32_t sector, FallbackReport& report);
   [[nodiscard]] Reference find_reference(std::uint32_t ring, float azimuth) const;
   [[nodiscard]] Prediction predict(const Reference& ref, float x, float y, float r) const noexcept;
+  [[nodiscard]] float carried(const Patch& q, float x, float y) const noexcept;
   [[nodiscard]] float beside(const Patch& q, float x, float y) const noexcept;
 
   FallbackConfig config_;

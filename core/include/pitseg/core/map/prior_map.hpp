@@ -188,6 +188,12 @@ class PriorMap {
       }
       return false;
     }
+    /// The same around the cell holding map point (x, y); true (a maybe) far beyond any window.
+    [[nodiscard]] bool ground_possible_near(float x, float y, std::int32_t r) const noexcept {
+      const float fx = std::floor(x * inv_cell), fy = std::floor(y * inv_cell);
+      if (!(std::abs(fx) < 1e8F && std::abs(fy) < 1e8F)) return true;
+      return ground_possible(static_cast<std::int32_t>(fx), static_cast<std::int32_t>(fy), r);
+    }
     [[nodiscard]] CellRef cell_at_index(std::int64_t gx, std::int64_t gy) const noexcept {
       constexpr std::int64_t kLimit = std::int64_t{1} << 30;
       if (!(gx > -kLimit && gx < kLimit && gy > -kLimit && gy < kLimit)) return {};

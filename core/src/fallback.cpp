@@ -485,10 +485,17 @@ void FallbackSegmenter::fit_patch(std::uint32_t ring, std::uint32_t sector,
   ++report.patches_ground;
 }
 
+float FallbackSegmenter::reach(float range_limit) const noexcept {
+  for (const Ring& rg : rings_) {
+    if (range_limit < rg.outer) return rg.outer;
+  }
+  return config_.max_range;
+}
+
 FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<const float> y,
                                           std::span<const float> z,
                                           std::span<const std::uint8_t> valid,
-                                          std::span<std::uint8_t> labels) {
+                                          std::span<std::uint8_t> labels, float range_limit) {
   FallbackReport report;
   const std::size_t n = x.size();
   if (y.size() != n || z.size() != n || valid.size() != n || labels.size() != n ||
@@ -500,6 +507,10 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
   // an unsigned char pointer, which may alias anything the compiler would otherwise re-read.
   const float min_r = min_range_;
   const float max_r = config_.max_range;
+  // Rings are cut whole: the ring holding range_limit is the last one segmented.
+  const float cut_r = reach(range_limit);
+  std::uint32_t num_rings = 0;
+  while (num_rings < rings_.size() && rings_[num_rings].inner < cut_r) ++num_rings;
   const float lut_scale = kRingLutPerMetre;
   const std::uint16_t* const lut = ring_lut_.data();
   const Ring* const rings = rings_.data();
@@ -507,7 +518,7 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
   float* const point_r = point_r_.data();
   std::uint32_t* const fill = patch_fill_.data();
   std::uint8_t* const out = labels.data();
-  std::uint32_t invalid = 0, nonfinite = 0, out_of_range = 0;
+  std::uint32_t invalid = 0, nonfinite = 0, out_of_range = 0, beyond = 0;
 
   // Bin into patches (counting sort: count, prefix sum, scatter).
   std::fill(patch_fill_.begin(), patch_fill_.end(), 0U);
@@ -527,6 +538,11 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
       ++out_of_range;
       continue;
     }
+    if (r >= cut_r) {
+      out[i] = 0;
+      ++beyond;
+      continue;
+    }
     std::uint32_t k = lut[static_cast<std::size_t>(r * lut_scale)];
     while (r >= rings[k].outer) ++k;  // the table gives the ring at the bin's start
     const std::uint32_t pid = rings[k].first_patch + sector_of(azimuth(yi, xi), rings[k].sectors);
@@ -536,6 +552,7 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
   report.invalid = invalid;
   report.nonfinite = nonfinite;
   report.out_of_range = out_of_range;
+  report.beyond_limit = beyond;
   std::uint32_t acc = 0;
   for (std::uint32_t p = 0; p < num_patches_; ++p) {
     patch_start_[p] = acc;
@@ -564,7 +581,7 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
   }
 
   // Fit ring by ring outwards: each ring is judged against the ground already found inside it.
-  for (std::uint32_t k = 0; k < rings_.size(); ++k) {
+  for (std::uint32_t k = 0; k < num_rings; ++k) {
     for (std::uint32_t s = 0; s < rings_[k].sectors; ++s) fit_patch(k, s, report);
   }
 
@@ -576,7 +593,7 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
   const float* const pr = pr_.data();
   const std::uint8_t* const flags = flags_.data();
   std::uint32_t ground = 0, extrapolated = 0;
-  for (std::uint32_t k = 0; k < rings_.size(); ++k) {
+  for (std::uint32_t k = 0; k < num_rings; ++k) {
     const Ring& rg = rings_[k];
     const float band = rg.band;
     for (std::uint32_t s = 0; s < rg.sectors; ++s) {
@@ -626,7 +643,7 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
   }
   report.extrapolated_ground = extrapolated;
   report.ground = ground + extrapolated;
-  report.nonground = static_cast<std::uint32_t>(n) - report.ground - report.invalid;
+  report.nonground = static_cast<std::uint32_t>(n) - report.ground - report.invalid - beyond;
   return report;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "pitseg/core/deskew.hpp"
@@ -50,6 +51,8 @@ struct Segmenter::Impl {
     low_idx.reserve(kMaxPointsPerFrame);
     pending_updates.reserve(kMaxPointsPerFrame);
     uncovered_idx.reserve(kMaxPointsPerFrame);
+    far_idx.reserve(kMaxPointsPerFrame);
+    far_r.reserve(kMaxPointsPerFrame);
     valid_idx.reserve(kMaxPointsPerFrame);
     ground_cand.reserve(kMaxPointsPerFrame);
     boundary.resize(kMaxBoundary);
@@ -66,6 +69,8 @@ struct Segmenter::Impl {
   std::vector<float> lx, ly, lz;           // level frame at the sensor, for the fallback
   std::vector<std::uint8_t> fb_labels;
   std::vector<std::uint32_t> uncovered_idx;
+  std::vector<std::uint32_t> far_idx;  // off-map points beyond the partial fallback's reach
+  std::vector<float> far_r;            // scratch: horizontal ranges of the off-map points
   std::vector<std::uint32_t> low_idx;  // ground points above obstacle_k·σ: candidates for completion
   struct PendingUpdate {
     MapTile* tile;
@@ -74,9 +79,9 @@ struct Segmenter::Impl {
   };
   std::vector<PendingUpdate> pending_updates;  // online map updates, applied after the frame's obstacles are known
 
-  /// Runs the map-free segmenter on the frame: points levelled with the nav's roll and pitch
+  /// Levels the frame's points for the map-free segmenter: the nav's roll and pitch taken out
   /// when known (else the vehicle frame is taken as level), origin at the sensor.
-  FallbackReport run_fallback(const FrameView& f, std::size_t n, const PoseQuery* q) {
+  void level_points(const FrameView& f, std::size_t n, const PoseQuery* q) {
     Eigen::Matrix3d level = Eigen::Matrix3d::Identity();
     if (q != nullptr && q->ok()) {
       const Eigen::Matrix3d r = q->pose.linear();
@@ -91,9 +96,19 @@ struct Segmenter::Impl {
       ly[i] = v.y();
       lz[i] = v.z();
     }
+  }
+  /// The map-free segmenter on the levelled points (level_points first), out to range_limit.
+  FallbackReport segment_levelled(const FrameView& f, std::size_t n,
+                                  float range_limit = std::numeric_limits<float>::infinity()) {
     return fallback.segment(std::span<const float>(lx.data(), n), std::span<const float>(ly.data(), n),
                             std::span<const float>(lz.data(), n), f.valid.first(n),
-                            std::span<std::uint8_t>(fb_labels.data(), n));
+                            std::span<std::uint8_t>(fb_labels.data(), n), range_limit);
+  }
+  /// Runs the map-free segmenter on the frame: points levelled with the nav's roll and pitch
+  /// when known (else the vehicle frame is taken as level), origin at the sensor.
+  FallbackReport run_fallback(const FrameView& f, std::size_t n, const PoseQuery* q) {
+    level_points(f, n, q);
+    return segment_levelled(f, n);
   }
   std::vector<std::uint32_t> valid_idx, ground_cand;
   std::vector<BoundaryPoint> boundary;
@@ -386,22 +401,11 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   }
   const std::int64_t t5 = s.now();
   rep.times.background = t5 - t4;
-  // Points beyond the map's coverage: the fallback labels them (flagged 0x40).
-  if (config_.use_fallback && !s.uncovered_idx.empty() &&
-      static_cast<float>(s.uncovered_idx.size()) >= config_.fallback_min_uncovered * static_cast<float>(rep.valid)) {
-    (void)s.run_fallback(f, n, &q);
-    for (std::uint32_t i : s.uncovered_idx) {
-      const std::uint8_t c = s.fb_labels[i];
-      if (c == 0) continue;
-      labels[i] = static_cast<std::uint8_t>(c | kLabelFallbackBit | (labels[i] & kLabelRoiBit));
-      --rep.unclassified;
-      if (c == 1) ++rep.ground;
-      if (c == 2) ++rep.nonground;
-      ++rep.fallback_points;
-    }
-    rep.times.fallback = s.now() - t5;
-  } else if (!s.uncovered_idx.empty() && config_.extrapolate_radius > 0.0F) {
-    // A few points off the map (beyond the survey's reach): nearest mapped ground, extrapolated.
+  // Points beyond the map's coverage (the survey's reach). A few: the nearest mapped ground,
+  // extrapolated. Many: the map-free fallback (flagged 0x40), out to where nearly all of them
+  // are; the farthest few beyond it are extrapolated like the few.
+  auto extrapolate = [&](std::span<const std::uint32_t> idx) {
+    // Nearest mapped ground within extrapolate_radius, its plane extrapolated.
     const auto rmax = static_cast<int>(std::ceil(config_.extrapolate_radius / cell_size));
     s.low_idx.clear();  // now: extrapolated points, candidates for obstacle completion
     // Line of sight: from the point towards the sensor in steps of two cells (the edge found to a
@@ -484,7 +488,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       }
       label_off_map(i, ground);
     };
-    for (std::uint32_t i : s.uncovered_idx) {
+    for (std::uint32_t i : idx) {
       const float x = s.mx[i], y = s.my[i], z = s.mz[i];
       CellRef best;
       int best_d2 = rmax * rmax + 1;
@@ -520,6 +524,42 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       label_off_map(i, ground);
     }
     complete_obstacles();
+  };
+  const bool extrapolation = config_.extrapolate_radius > 0.0F;
+  if (config_.use_fallback && !s.uncovered_idx.empty() &&
+      static_cast<float>(s.uncovered_idx.size()) >= config_.fallback_min_uncovered * static_cast<float>(rep.valid)) {
+    s.level_points(f, n, &q);
+    const float max_range = s.fallback.config().max_range;
+    s.far_r.clear();
+    for (std::uint32_t i : s.uncovered_idx) {
+      const float r = std::sqrt(s.lx[i] * s.lx[i] + s.ly[i] * s.ly[i]);
+      if (r < max_range) s.far_r.push_back(r);  // beyond it the fallback says non-ground anyway
+    }
+    float limit = std::numeric_limits<float>::infinity();
+    const float quantile = std::clamp(config_.fallback_reach_quantile, 0.0F, 1.0F);
+    if (!s.far_r.empty() && quantile < 1.0F) {
+      const auto k = static_cast<std::size_t>(quantile * static_cast<float>(s.far_r.size() - 1));
+      std::nth_element(s.far_r.begin(), s.far_r.begin() + static_cast<std::ptrdiff_t>(k), s.far_r.end());
+      limit = s.far_r[k];
+    }
+    (void)s.segment_levelled(f, n, limit);
+    s.far_idx.clear();
+    for (std::uint32_t i : s.uncovered_idx) {
+      const std::uint8_t c = s.fb_labels[i];
+      if (c == 0) {  // beyond the fallback's reach
+        s.far_idx.push_back(i);
+        continue;
+      }
+      labels[i] = static_cast<std::uint8_t>(c | kLabelFallbackBit | (labels[i] & kLabelRoiBit));
+      --rep.unclassified;
+      if (c == 1) ++rep.ground;
+      if (c == 2) ++rep.nonground;
+      ++rep.fallback_points;
+    }
+    if (extrapolation && !s.far_idx.empty()) extrapolate(s.far_idx);
+    rep.times.fallback = s.now() - t5;
+  } else if (extrapolation && !s.uncovered_idx.empty()) {
+    extrapolate(s.uncovered_idx);
     rep.times.fallback = s.now() - t5;  // the off-map points' time, whichever labelled them
   }
   rep.times.total = s.now() - t_start;

@@ -452,6 +452,44 @@ TEST(FallbackData, Rellis3dOffRoad) {
   expect_floor("RELLIS-3D", score(l.scan, l.classes, labels, Protocol::kRellis), {92.79, 89.03, 96.88, 20.70});
 }
 
+// A range limit cuts whole rings and changes no label inside them: a patch is judged against the
+// rings inside it and its own ring only. Checked on a real scan at every zone edge and between.
+TEST(FallbackData, RangeLimitKeepsEveryLabelInsideItsReach) {
+  for (const char* stem : {"kitti/semantickitti_sample/000056", "offroad/rellis3d_frame_000001/000001"}) {
+    const Labelled l = load(stem);
+    FallbackSegmenter seg;
+    std::vector<std::uint8_t> full(l.scan.size()), cut(l.scan.size());
+    const FallbackReport rf = seg.segment(l.scan.x, l.scan.y, l.scan.z, l.scan.valid, full);
+    EXPECT_EQ(rf.beyond_limit, 0U);
+    for (const float limit : {0.0F, 5.0F, 12.4F, 20.0F, 41.4F, 60.0F, 149.0F}) {
+      const float reach = seg.reach(limit);
+      EXPECT_GT(reach, limit);
+      const FallbackReport rc = seg.segment(l.scan.x, l.scan.y, l.scan.z, l.scan.valid, cut, limit);
+      std::uint32_t inside = 0, beyond = 0, differ = 0;
+      for (std::size_t i = 0; i < l.scan.size(); ++i) {
+        if (l.scan.valid[i] == 0) continue;
+        const float r = std::hypot(l.scan.x[i], l.scan.y[i]);
+        if (r >= seg.config().max_range) {
+          EXPECT_EQ(cut[i], 2);  // out of range: non-ground, limit or not
+        } else if (r < reach) {
+          ++inside;
+          differ += cut[i] != full[i] ? 1U : 0U;
+        } else {
+          ++beyond;
+          EXPECT_EQ(cut[i], 0) << stem << " limit " << limit << " point " << i;
+        }
+      }
+      EXPECT_EQ(differ, 0U) << stem << " limit " << limit;
+      EXPECT_EQ(rc.beyond_limit, beyond) << stem << " limit " << limit;
+      EXPECT_EQ(rc.ground + rc.nonground + rc.invalid + rc.beyond_limit, l.scan.size());
+      if (limit >= 12.4F) {
+        EXPECT_GT(inside, 1000U) << stem << " limit " << limit;
+      }
+    }
+    EXPECT_EQ(seg.reach(1000.0F), seg.config().max_range);
+  }
+}
+
 // --- allocation count ----------------------------------------------------------------------
 
 TEST(FallbackAllocation, SegmentAllocatesNothingAfterConstruction) {

@@ -176,6 +176,56 @@ TEST(Segmenter, RoadBeyondTheMapEdgeIsExtrapolatedAlongTheLineOfSight) {
   EXPECT_EQ(without.near_road_unclassified, without.near_road);
 }
 
+// A frame partly off the map (the map ends 25 m ahead; most of the road the lidar sees is beyond
+// it): the fallback labels the points off the map, out to the ring that holds 99 % of them. Every
+// point it reaches gets the label a fallback over the whole range gives; the farthest few beyond
+// its reach are labelled like the few points off a mostly mapped frame, never flagged 0x40.
+TEST(Segmenter, PartlyOffTheMapTheFallbackReachesNearlyAllOffMapPoints) {
+  Scene sc(20.0, 45.0, 52.0, 2.0);
+  auto run = [&](float quantile, std::vector<std::uint8_t>& labels) {
+    SegmenterConfig cfg;
+    cfg.fallback_reach_quantile = quantile;
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(cfg, sc.rig, &map);
+    const FrameReport r = seg.segment(sc.frame.view(), sc.nav(sc.true_vehicle), sc.labels);
+    labels = sc.labels;
+    return r;
+  };
+  std::vector<std::uint8_t> whole, reach;
+  const FrameReport rw = run(1.0F, whole);
+  ASSERT_EQ(rw.fallback, FallbackReason::kNone);
+  ASSERT_GE(rw.uncovered, rw.valid / 20);  // enough points off the map for the fallback
+  ASSERT_GT(rw.fallback_points, 1000U);
+  EXPECT_EQ(rw.extrapolated, 0U);  // reaching every off-map point, the fallback labels them all
+  // The default, and a reach short enough to leave a tenth of the off-map points to extrapolation.
+  for (const float quantile : {SegmenterConfig{}.fallback_reach_quantile, 0.9F}) {
+    const FrameReport rr = run(quantile, reach);
+    std::size_t flagged = 0, moved = 0;
+    for (std::size_t i = 0; i < reach.size(); ++i) {
+      if (label_fallback(reach[i])) {
+        ++flagged;
+        EXPECT_EQ(reach[i], whole[i]) << i;  // within its reach, the same label
+      } else if (label_fallback(whole[i])) {
+        ++moved;  // beyond its reach: extrapolated or unclassified
+        EXPECT_NE(label_class(reach[i]), LabelClass::kInvalid) << i;
+      } else {
+        EXPECT_EQ(reach[i], whole[i]) << i;  // on the map: untouched
+      }
+    }
+    EXPECT_EQ(flagged, rr.fallback_points);
+    // At most the share beyond the quantile (the reach is rounded up to whole rings).
+    EXPECT_LE(static_cast<double>(moved), (1.0 - quantile) * rw.uncovered + 1.0) << quantile;
+    if (quantile < 0.95F) {
+      EXPECT_GT(moved, 0U);
+    }
+    EXPECT_LE(rr.extrapolated, moved);
+    EXPECT_EQ(rr.fallback_points + moved, rw.fallback_points);
+  }
+  // The road stays found either way.
+  sc.labels = reach;
+  EXPECT_GE(sc.score(true).rtp, 0.99);
+}
+
 TEST(Segmenter, RegistrationUndoesABiasedNav) {
   Scene sc;
   Eigen::Isometry3d biased = sc.true_vehicle;

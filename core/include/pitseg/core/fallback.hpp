@@ -27,6 +27,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -107,6 +108,7 @@ struct FallbackReport {
   std::uint32_t patches_elevated = 0;   ///< rejected: starts above the inner ground by too much
   std::uint32_t vertical_planes = 0;    ///< vertical seed planes peeled off (R-VPF)
   std::uint32_t extrapolated_ground = 0;  ///< ground points found in patches without a plane
+  std::uint32_t beyond_limit = 0;  ///< valid points in range but beyond the call's range_limit (label 0)
 };
 
 /// Map-free ground / non-ground segmentation of one frame. See the file comment for the method.
@@ -126,9 +128,19 @@ class FallbackSegmenter {
   /// in `nonfinite`); every other point gets 1 (ground) or 2 (non-ground). Only the class is
   /// written: the caller adds the 0x40 fallback flag. Size mismatch: nothing is written and
   /// `input_ok` is false. Allocates: no. Not thread-safe.
+  ///
+  /// `range_limit` (horizontal, m) segments only the rings up to the one that holds it: points
+  /// beyond that ring's outer edge (and nearer than max_range) get 0 and are counted in
+  /// `beyond_limit`. Every nearer point gets exactly the label of a call without the limit: a
+  /// patch is judged against the rings inside it and its own ring only. For callers that need
+  /// the labels of near points alone (a frame only partly off the map), at a fraction of the work.
   FallbackReport segment(std::span<const float> x, std::span<const float> y,
                          std::span<const float> z, std::span<const std::uint8_t> valid,
-                         std::span<std::uint8_t> labels);
+                         std::span<std::uint8_t> labels,
+                         float range_limit = std::numeric_limits<float>::infinity());
+
+  /// The outer edge of the ring segment() reaches with `range_limit` (max_range at most), m.
+  [[nodiscard]] float reach(float range_limit) const noexcept;
 
   [[nodiscard]] const FallbackConfig& config() const noexcept { return config_; }
   [[nodiscard]] std::size_t max_points() const noexcept { return max_points_; }

@@ -65,6 +65,11 @@ struct SegmenterConfig {
   /// at least this fraction of the valid points (else they stay unclassified, 3: the fallback
   /// costs a whole frame's work, not worth it for a few far points off the survey).
   float fallback_min_uncovered = 0.05F;
+  /// In such a frame the fallback segments out to the ring that holds this fraction of the
+  /// points off the map (nearest first; its rings further out would cost most of a whole frame's
+  /// work for a handful of far points); the farthest few are labelled like the few points off a
+  /// mostly mapped frame (below). 1 = out to the farthest.
+  float fallback_reach_quantile = 0.99F;
   /// Points off the map below that fraction are judged against the nearest mapped ground within
   /// this distance (its plane extrapolated, with a wider threshold); else unclassified.
   float extrapolate_radius = 4.0F;

@@ -88,6 +88,27 @@ void copy_sigma(const PoseSample& s, PoseQuery& q) {
 
 }  // namespace
 
+// Constant velocity in position from `end`, orientation held (rates are not in every sample);
+// `beyond` when t is more than max_extrapolation_us away.
+PoseQuery PoseBuffer::extrapolate(const PoseSample& end, std::int64_t t, PoseStatus beyond) const noexcept {
+  PoseQuery q;
+  const std::int64_t span = t - end.utc_us;
+  const std::int64_t abs_span = span < 0 ? -span : span;
+  q.gap_us = abs_span;
+  copy_sigma(end, q);
+  q.pose = to_iso(end);
+  if (abs_span > config_.max_extrapolation_us) {
+    q.status = beyond;
+    return q;
+  }
+  q.pose.translation() += end.velocity * (static_cast<double>(span) * 1e-6);
+  const float grow = config_.extrapolation_sigma_per_s * static_cast<float>(abs_span) * 1e-6F;
+  q.sigma_xy += grow;
+  q.sigma_z += grow;
+  q.status = abs_span == 0 ? PoseStatus::kInterpolated : PoseStatus::kExtrapolated;
+  return q;
+}
+
 PoseQuery PoseBuffer::at(std::int64_t t) const noexcept {
   PoseQuery q;
   if (size_ == 0) return q;
@@ -95,23 +116,7 @@ PoseQuery PoseBuffer::at(std::int64_t t) const noexcept {
   const PoseSample& last = newest();
   if (t < first.utc_us || t > last.utc_us || size_ == 1) {
     const PoseSample& end = (t < first.utc_us) ? first : last;
-    const std::int64_t span = t - end.utc_us;
-    const std::int64_t abs_span = span < 0 ? -span : span;
-    q.gap_us = abs_span;
-    copy_sigma(end, q);
-    if (abs_span > config_.max_extrapolation_us) {
-      q.status = PoseStatus::kOutOfRange;
-      q.pose = to_iso(end);
-      return q;
-    }
-    // Constant velocity in position, orientation held (rates are not in every sample).
-    q.pose = to_iso(end);
-    q.pose.translation() += end.velocity * (static_cast<double>(span) * 1e-6);
-    const float grow = config_.extrapolation_sigma_per_s * static_cast<float>(abs_span) * 1e-6F;
-    q.sigma_xy += grow;
-    q.sigma_z += grow;
-    q.status = abs_span == 0 ? PoseStatus::kInterpolated : PoseStatus::kExtrapolated;
-    return q;
+    return extrapolate(end, t, PoseStatus::kOutOfRange);
   }
   // Binary search for the first sample with time >= t (ring indices are time-ordered).
   std::size_t lo = 0, hi = size_ - 1;
@@ -131,6 +136,13 @@ PoseQuery PoseBuffer::at(std::int64_t t) const noexcept {
     return q;
   }
   const PoseSample& a = get(lo - 1);
+  const double dt_s = static_cast<double>(b.utc_us - a.utc_us) * 1e-6;
+  if ((b.position - a.position).norm() > config_.max_speed_mps * dt_s + config_.max_jump_m) {
+    // Not one trajectory: the older sample carried on, never a blend across the jump.
+    q = extrapolate(a, t, PoseStatus::kGap);
+    if (!q.ok()) q.gap_us = b.utc_us - a.utc_us;
+    return q;
+  }
   q.gap_us = b.utc_us - a.utc_us;
   const double w = static_cast<double>(t - a.utc_us) / static_cast<double>(q.gap_us);
   q.pose = interpolate(to_iso(a), to_iso(b), w);

@@ -71,6 +71,37 @@ TEST(PoseBuffer, GapsAreReportedNotTrusted) {
   EXPECT_EQ(q.gap_us, 1'000'000);
 }
 
+// A recording played in a loop (or a position reset): the sample after the last one of a pass is
+// the first of the next, a kilometre back. Poses between them are the last pass's pose carried on,
+// never halfway along the jump; a jump within a plausible drive (an RTK fix settling by a metre)
+// is still interpolated.
+TEST(PoseBuffer, APositionJumpIsNotInterpolatedAcross) {
+  PoseBuffer b;
+  b.push(sample(0, 0.0, 0.0));
+  b.push(sample(50'000, 0.5, 0.0));
+  b.push(sample(100'000, -1000.0, 90.0));  // the loop's start
+  const PoseQuery q = b.at(75'000);
+  EXPECT_EQ(q.status, PoseStatus::kExtrapolated);
+  EXPECT_NEAR(q.pose.translation().x(), 0.5 + 10.0 * 0.025, 1e-9);  // the older sample's velocity
+  EXPECT_NEAR(yaw_deg(q.pose), 0.0, 1e-9);
+  EXPECT_EQ(b.at(100'000).status, PoseStatus::kInterpolated);  // the new trajectory's own sample
+  EXPECT_NEAR(b.at(100'000).pose.translation().x(), -1000.0, 1e-9);
+  // Too long after the last sample before the jump to carry it on: a gap, not trusted.
+  PoseBuffer g;
+  g.push(sample(0, 0.0, 0.0));
+  g.push(sample(240'000, -1000.0, 0.0));
+  const PoseQuery qg = g.at(200'000);
+  EXPECT_EQ(qg.status, PoseStatus::kGap);
+  EXPECT_EQ(qg.gap_us, 240'000);
+  EXPECT_FALSE(qg.ok());
+  // A metre in 50 ms (x moves 1, y 2, z 0.1: 2.2 m) is within a drive: interpolated.
+  PoseBuffer s;
+  s.push(sample(0, 0.0, 0.0));
+  s.push(sample(50'000, 1.0, 0.0));
+  EXPECT_EQ(s.at(25'000).status, PoseStatus::kInterpolated);
+  EXPECT_NEAR(s.at(25'000).pose.translation().x(), 0.5, 1e-9);
+}
+
 TEST(PoseBuffer, RejectsUnusableAndOutOfOrderSamples) {
   PoseBuffer b;
   EXPECT_FALSE(b.push(sample(0, 0.0, 0.0, NavFix::kNone)));

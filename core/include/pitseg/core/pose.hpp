@@ -39,7 +39,7 @@ struct PoseSample {
 enum class PoseStatus : std::uint8_t {
   kInterpolated,  ///< between two usable samples no further apart than max_gap_us
   kExtrapolated,  ///< past the newest (or before the oldest) sample within max_extrapolation_us
-  kGap,           ///< between two samples further apart than max_gap_us: not trusted
+  kGap,           ///< between two samples further apart than max_gap_us (or a position jump): not trusted
   kOutOfRange,    ///< too far outside the buffer
   kEmpty,         ///< no usable sample
 };
@@ -65,6 +65,12 @@ struct PoseBufferConfig {
   std::int64_t max_gap_us = 250'000;         ///< larger spacing is a gap (nav dropout)
   std::int64_t max_extrapolation_us = 150'000;  ///< how far past the ends a pose is given
   float extrapolation_sigma_per_s = 0.5F;    ///< σ growth (m/s) while extrapolating
+  /// Two consecutive samples further apart than max_speed_mps · Δt + max_jump_m are not one
+  /// trajectory (a position reset, a recording played in a loop): poses between them are never a
+  /// blend of the two; they are the older sample carried on (extrapolated, within
+  /// max_extrapolation_us), else a gap. A haul truck does 17 m/s; an RTK fix settling, a metre.
+  double max_speed_mps = 50.0;
+  double max_jump_m = 5.0;
 };
 
 /// Ring buffer of usable pose samples ordered by time. push() and at() never allocate.
@@ -92,6 +98,8 @@ class PoseBuffer {
 
  private:
   [[nodiscard]] const PoseSample& get(std::size_t i) const noexcept;  // 0 = oldest
+  [[nodiscard]] PoseQuery extrapolate(const PoseSample& end, std::int64_t t,
+                                      PoseStatus beyond) const noexcept;
   PoseBufferConfig config_;
   std::vector<PoseSample> ring_;
   std::size_t head_ = 0;  // index of the oldest

@@ -75,7 +75,8 @@ struct Segmenter::Impl {
   struct PendingUpdate {
     MapTile* tile;
     std::uint32_t index;
-    float d;  // the point's height above the cell's ground
+    float d;     // the point's height above the cell's ground
+    float x, y;  // the point, map frame
   };
   std::vector<PendingUpdate> pending_updates;  // online map updates, applied after the frame's obstacles are known
 
@@ -343,7 +344,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           c.rt().update_stamp != s.frame_counter) {
         // Once per cell per frame; applied below, after the frame's obstacles are known.
         c.rt().update_stamp = s.frame_counter;
-        s.pending_updates.push_back({c.tile, c.index, d});
+        s.pending_updates.push_back({c.tile, c.index, d, x, y});
       }
     } else if (c.cell_class() == CellClass::kNonGround) {
       cls = static_cast<std::uint8_t>(LabelClass::kNonGround);
@@ -385,13 +386,23 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     }
   };
   complete_obstacles();
-  // Online update (paper Eq. 11) as a running mean and variance, only in cells that held no
-  // obstacle point this frame: the low ground-labelled points at the foot of a parked truck or a
-  // rock would otherwise lift the map's ground under it pass after pass, and with it the
-  // threshold, until the obstacle's lower part reads as ground.
+  // Online update (paper Eq. 11) as a running mean and variance, only in cells with no obstacle
+  // point this frame in them or next to them: the low ground-labelled points at the foot of a
+  // parked truck or a rock would otherwise lift the map's ground there pass after pass, and with
+  // it the threshold, until the obstacle's lower part reads as ground. A rock's sloping flank
+  // reaches a cell beyond the ones its clearly non-ground points fall in.
+  auto obstacle_near = [&](float x, float y) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const CellRef c = map_at.cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size);
+        if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) return true;
+      }
+    }
+    return false;
+  };
   for (const Impl::PendingUpdate& u : s.pending_updates) {
     RuntimeCell& rc = u.tile->runtime[u.index];
-    if (rc.obstacle_stamp == s.frame_counter) continue;
+    if (rc.obstacle_stamp == s.frame_counter || obstacle_near(u.x, u.y)) continue;
     const float p = bg.update_rate;
     rc.z += p * u.d;
     rc.var = std::min((1.0F - p) * rc.var + p * u.d * u.d, bg.max_variance);

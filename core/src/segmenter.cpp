@@ -360,20 +360,19 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   }
   // Obstacle completion: low points next to an obstacle's clearly non-ground points join it.
   const float cell_size = s.map->metadata().cell_size;
+  // Whether (x, y)'s cell or one of its eight neighbours held a clearly non-ground point this frame.
+  auto obstacle_near = [&](float x, float y) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const CellRef c = map_at.cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size);
+        if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) return true;
+      }
+    }
+    return false;
+  };
   auto complete_obstacles = [&] {
     for (std::uint32_t i : s.low_idx) {
-      bool near_obstacle = false;
-      for (int dy = -1; dy <= 1 && !near_obstacle; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const CellRef c = map_at.cell(s.mx[i] + static_cast<float>(dx) * cell_size,
-                                        s.my[i] + static_cast<float>(dy) * cell_size);
-          if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) {
-            near_obstacle = true;
-            break;
-          }
-        }
-      }
-      if (!near_obstacle) continue;
+      if (!obstacle_near(s.mx[i], s.my[i])) continue;
       {
         // The point is part of an obstacle: its cell is not background this frame.
         const CellRef own = map_at.cell(s.mx[i], s.my[i]);
@@ -391,18 +390,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // parked truck or a rock would otherwise lift the map's ground there pass after pass, and with
   // it the threshold, until the obstacle's lower part reads as ground. A rock's sloping flank
   // reaches a cell beyond the ones its clearly non-ground points fall in.
-  auto obstacle_near = [&](float x, float y) {
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const CellRef c = map_at.cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size);
-        if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) return true;
-      }
-    }
-    return false;
-  };
   for (const Impl::PendingUpdate& u : s.pending_updates) {
+    if (obstacle_near(u.x, u.y)) continue;  // the point's own cell included
     RuntimeCell& rc = u.tile->runtime[u.index];
-    if (rc.obstacle_stamp == s.frame_counter || obstacle_near(u.x, u.y)) continue;
     const float p = bg.update_rate;
     rc.z += p * u.d;
     rc.var = std::min((1.0F - p) * rc.var + p * u.d * u.d, bg.max_variance);

@@ -30,6 +30,7 @@ struct RunOptions {
   std::string rig;
   std::string poses;
   std::string config;  // pitsegd YAML: its core.segmenter settings
+  std::string report_csv;  // one row per frame of the core's report
   bool k_given = false;
   bool no_roi = false, no_registration = false, no_stage2 = false, no_deskew = false;
   bool no_fallback = false, frozen = false, fallback_only = false;
@@ -94,6 +95,17 @@ int run(const RunOptions& o) {
   core::Segmenter seg(sc, rig, map.get(), &steady_ns);
 
   LabelFolderWriter writer(o.out);
+  std::FILE* report = nullptr;
+  if (!o.report_csv.empty()) {
+    report = std::fopen(o.report_csv.c_str(), "w");
+    if (report == nullptr) throw std::runtime_error(o.report_csv + ": cannot create");
+    std::fputs("frame,stamp_utc_us,fallback,registration,reason,tz_m,roll_deg,pitch_deg,tx_m,ty_m,yaw_deg,"
+               "samples,inliers,rms_m,scale_m,iterations1,iterations2,stage2_cells,cost_before,cost_after,"
+               "roi_cells,roi_leaked,valid,ground,nonground,unclassified,in_roi,uncovered,fallback_points,"
+               "extrapolated,cells_updated,t_total_ms,t_deskew_ms,t_roi_ms,t_registration_ms,t_background_ms,"
+               "t_fallback_ms\n",
+               report);
+  }
   std::vector<std::uint8_t> labels(core::kMaxPointsPerFrame);
   std::vector<Vertex2> polygon;
   std::map<std::string, std::size_t> fallback_reasons, failure_notes, stage2_notes;
@@ -117,6 +129,21 @@ int run(const RunOptions& o) {
     row.registration = row.fallback ? std::string(core::to_string(r.fallback))
                                     : std::string(core::to_string(r.registration.status));
     writer.write_frame(row, out);
+    if (report != nullptr) {
+      const core::RegistrationResult& g = r.registration;
+      auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
+      std::fprintf(report,
+                   "%llu,%lld,%s,%s,\"%s\",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%u,%u,%.4f,%.4f,%d,%d,%u,%.5f,%.5f,"
+                   "%u,%d,%u,%u,%u,%u,%u,%u,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
+                   static_cast<unsigned long long>(row.frame), static_cast<long long>(row.stamp_utc_us),
+                   core::to_string(r.fallback), core::to_string(g.status), g.reason, double{g.tz},
+                   double{g.roll_deg}, double{g.pitch_deg}, double{g.tx}, double{g.ty}, double{g.yaw_deg},
+                   g.samples, g.inliers, double{g.rms}, double{g.scale}, g.iterations1, g.iterations2, g.cells,
+                   double{g.cost_before}, double{g.cost_after}, r.roi.region_cells, r.roi.leaked ? 1 : 0, r.valid,
+                   r.ground, r.nonground, r.unclassified, r.in_roi, r.uncovered, r.fallback_points,
+                   r.extrapolated, r.cells_updated, ms(r.times.total), ms(r.times.deskew), ms(r.times.roi),
+                   ms(r.times.registration), ms(r.times.background), ms(r.times.fallback));
+    }
     polygon.clear();
     for (const auto& v : seg.roi_polygon()) polygon.push_back({v.x(), v.y()});
     if (polygon.size() >= 3) writer.write_roi(row.frame, polygon);
@@ -140,6 +167,7 @@ int run(const RunOptions& o) {
   });
   bar.finish();
   writer.close();
+  if (report != nullptr && std::fclose(report) != 0) throw std::runtime_error(o.report_csv + ": write failed");
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("run %s -> %s\n", o.recording.c_str(), o.out.c_str());
   std::printf("  frames %zu (%.1f frames/s including decode and writing)%s\n", frames,
@@ -186,6 +214,9 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   CLI::Option* k_opt = cmd->add_option("--k", o->k, "background threshold in sigma (default: the core's, or --config's)")
                            ->capture_default_str();
+  cmd->add_option("--report-csv", o->report_csv,
+                  "write the core's report, a row per frame: fallback, registration (correction, fit), ROI, "
+                  "label counts, stage times");
   cmd->add_flag("--no-roi", o->no_roi, "ablation: no ROI from map boundaries");
   cmd->add_flag("--no-registration", o->no_registration, "ablation: no registration");
   cmd->add_flag("--no-stage2", o->no_stage2, "registration stage 1 only");

@@ -37,13 +37,13 @@ field() { dpkg-deb -f "$deb" "$1"; }
 [ -n "$(field Maintainer)" ] || fail "no Maintainer"
 depends=$(field Depends)
 for lib in libc6 libstdc++6 libyaml-cpp; do
-  echo "$depends" | grep -q "$lib" || fail "Depends lacks $lib (dpkg-shlibdeps): $depends"
+  grep -q "$lib" <<< "$depends" || fail "Depends lacks $lib (dpkg-shlibdeps): $depends"
 done
-echo "$depends" | grep -q "pitseg" && fail "Depends names the package itself: $depends"
+grep -q "pitseg" <<< "$depends" && fail "Depends names the package itself: $depends"
 
 contents=$(dpkg-deb -c "$deb")
 echo "$contents"
-has() { echo "$contents" | grep -qE " \./$1\$" || fail "package lacks /$1"; }
+has() { grep -qE " \./$1\$" <<< "$contents" || fail "package lacks /$1"; }
 has usr/bin/pitseg
 has etc/pitseg/rig.yaml
 has usr/share/doc/pitseg/README.md
@@ -53,9 +53,13 @@ if [ -f "$source/config/pitsegd.yaml" ]; then has etc/pitseg/pitsegd.yaml; fi
 for u in "$source"/systemd/*.service; do
   [ -e "$u" ] && has "lib/systemd/system/$(basename "$u")"
 done
-echo "$contents" | grep -qE '\./usr/(lib|include)/' && fail "package ships libraries or headers"
-dpkg-deb --ctrl-tarfile "$deb" | tar -tf - | grep -q '^\./conffiles$' || fail "no conffiles"
-dpkg-deb --ctrl-tarfile "$deb" | tar -xOf - ./conffiles | grep -qx /etc/pitseg/rig.yaml ||
+grep -qE '\./usr/(lib|include)/' <<< "$contents" && fail "package ships libraries or headers"
+# Whole outputs first, then grep: with pipefail, `producer | grep -q` fails at random when grep
+# exits at its first match and the producer, still writing, dies of SIGPIPE.
+control=$(dpkg-deb --ctrl-tarfile "$deb" | tar -tf -)
+grep -q '^\./conffiles$' <<< "$control" || fail "no conffiles"
+conffiles=$(dpkg-deb --ctrl-tarfile "$deb" | tar -xOf - ./conffiles)
+grep -qx /etc/pitseg/rig.yaml <<< "$conffiles" ||
   fail "/etc/pitseg/rig.yaml is not a conffile"
 
 root="$work/root"

@@ -18,6 +18,11 @@ const char* to_string(RegistrationStatus s) noexcept {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+// Stage 2's robust loss: Geman–McClure on a cell pair's squared Mahalanobis distance q,
+// ρ(q) = q / (1 + q/s²), its scale s² set each round from the pairs' median q (four times it;
+// the pairs of a good fit, 3 dof, have a median near 2.4), never below 9 (three σ).
+constexpr double kMinLossScale2 = 9.0;
+constexpr double kLossScalePerMedian = 4.0;
 constexpr std::int64_t kGridSide = 512;       // stage-2 cell grid: ±128 m at 0.5 m cells
 constexpr std::size_t kMaxCells = 1U << 15;    // stage-2 cells in use at most
 
@@ -67,6 +72,7 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
   cells_.resize(kMaxCells);
   candidates_.reserve(config.max_candidates);
   pairs_.reserve(config.top_cells * 9 + 8);
+  pair_q_.resize(config.top_cells * 9 + 8);
   boundary_keys_.reserve(config.max_boundary_cells);
   coarse_.resize(256 * 256);
 }
@@ -478,8 +484,12 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       if (pairs_.size() < pairs_.capacity()) pairs_.push_back(p);
     }
   };
-  auto cost_at = [&](const Eigen::Vector3d& v, Eigen::Matrix3d* h, Eigen::Vector3d* g) {
+  double scale2 = kMinLossScale2;
+  // qs: when given, each pair's squared Mahalanobis distance at v.
+  auto cost_at = [&](const Eigen::Vector3d& v, Eigen::Matrix3d* h, Eigen::Vector3d* g, double* qs = nullptr) {
     double cost = 0.0, wsum = 0.0;
+    const double inv_s2 = 1.0 / scale2;
+    std::size_t k = 0;
     if (h != nullptr) h->setZero();
     if (g != nullptr) g->setZero();
     const double fl = static_cast<double>(config_.covariance_floor);
@@ -512,21 +522,29 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       const double me0 = m00 * e0 + m01 * e1 + m02 * e2;
       const double me1 = m01 * e0 + m11 * e1 + m12 * e2;
       const double me2 = m02 * e0 + m12 * e1 + m22 * e2;
-      cost += p.n * (e0 * me0 + e1 * me1 + e2 * me2);
+      // Robust loss on the squared Mahalanobis distance: a pair whose distributions cannot be
+      // made to agree (structure seen from elsewhere in the survey, cut off at the map's edge,
+      // moved since) pulls little and, far off, nothing; Gauss–Newton on the reweighted pairs.
+      const double q = e0 * me0 + e1 * me1 + e2 * me2;
+      if (qs != nullptr) qs[k++] = q;
+      const double u = 1.0 / (1.0 + q * inv_s2);
+      const double wq = u * u;
+      cost += p.n * q * u;
       wsum += p.n;
       if (h != nullptr) {
+        const double pw = p.n * wq;
         // J = [-x̂, -ŷ, -w] with w = dRz/dyaw · d (no z part).
         const double w0 = -sn * d.x() - c * d.y(), w1 = c * d.x() - sn * d.y();
         const double mw0 = m00 * w0 + m01 * w1, mw1 = m01 * w0 + m11 * w1;
-        (*h)(0, 0) += p.n * m00;
-        (*h)(0, 1) += p.n * m01;
-        (*h)(1, 1) += p.n * m11;
-        (*h)(0, 2) += p.n * mw0;
-        (*h)(1, 2) += p.n * mw1;
-        (*h)(2, 2) += p.n * (w0 * mw0 + w1 * mw1);
-        (*g)[0] -= p.n * me0;
-        (*g)[1] -= p.n * me1;
-        (*g)[2] -= p.n * (w0 * me0 + w1 * me1);
+        (*h)(0, 0) += pw * m00;
+        (*h)(0, 1) += pw * m01;
+        (*h)(1, 1) += pw * m11;
+        (*h)(0, 2) += pw * mw0;
+        (*h)(1, 2) += pw * mw1;
+        (*h)(2, 2) += pw * (w0 * mw0 + w1 * mw1);
+        (*g)[0] -= pw * me0;
+        (*g)[1] -= pw * me1;
+        (*g)[2] -= pw * (w0 * me0 + w1 * me1);
       }
     }
     if (h != nullptr) {
@@ -558,12 +576,22 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     const Eigen::Matrix3d rz = Eigen::AngleAxisd(v[2], Eigen::Vector3d::UnitZ()).toRotationMatrix();
     return about(rz, pivot, Eigen::Vector3d(v[0], v[1], 0));
   };
+  // The loss scale from the pairs' median distance at the current estimate.
+  auto rescale = [&]() {
+    const std::size_t m = pairs_.size();
+    (void)cost_at(Eigen::Vector3d::Zero(), nullptr, nullptr, pair_q_.data());
+    std::nth_element(pair_q_.begin(), pair_q_.begin() + static_cast<std::ptrdiff_t>(m / 2),
+                     pair_q_.begin() + static_cast<std::ptrdiff_t>(m));
+    scale2 = std::max(kMinLossScale2, kLossScalePerMedian * pair_q_[m / 2]);
+  };
   prior_ = Eigen::Vector3d::Zero();
+  rescale();
   r.cost_before = static_cast<float>(cost_at(Eigen::Vector3d::Zero(), nullptr, nullptr));
   int iters = 0;
   for (int outer = 0; outer < config_.outer_iterations; ++outer) {
     Eigen::Vector3d delta = Eigen::Vector3d::Zero();
     prior_ = xi;
+    if (outer > 0) rescale();
     for (int inner = 0; inner < config_.inner_iterations; ++inner, ++iters) {
       Eigen::Matrix3d h;
       Eigen::Vector3d g;
@@ -573,7 +601,7 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       const double c1 = cost_at(delta + step, nullptr, nullptr);
       if (c1 > c0) break;
       delta += step;
-      if (step.head<2>().norm() < 1e-4 && std::abs(step[2]) < 1e-6) break;
+      if (step.head<2>().norm() < 1e-3 && std::abs(step[2]) < 1e-5) break;  // 1 mm, 0.0006°
     }
     // Compose: increments are small, so adding the parameters composes the rotations about the
     // same pivot to first order; the transform itself is rebuilt exactly from xi.

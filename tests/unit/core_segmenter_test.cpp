@@ -324,6 +324,30 @@ INSTANTIATE_TEST_SUITE_P(Nav, LateralError,
                                            std::tuple{0.5, 0.0, 20.0}, std::tuple{-0.4, -0.8, 20.0},
                                            std::tuple{0.3, 0.5, -60.0}));
 
+// A stretch of one berm is in the map 0.6 m off where the live scan sees it (a survey pass with
+// a nav error there, or structure since moved). With good nav, stage 2 must not follow it: its
+// cell pairs cannot agree with the rest, and the robust loss lets them pull little.
+TEST(Segmenter, Stage2IsNotPulledByAStretchOfMisplacedMapStructure) {
+  Scene sc;
+  for (auto& [key, bytes] : sc.store.bytes) {
+    MapTile t;
+    ASSERT_EQ(decode_tile(bytes, t), "");
+    for (std::size_t i = 0; i < std::size_t{t.cells} * t.cells; ++i) {
+      const float x = t.mean[3 * i], y = t.mean[3 * i + 1];
+      if (std::isnan(x) || t.count[i] == 0) continue;
+      if (x > 30.0F && x < 45.0F && y > 5.0F) t.mean[3 * i + 1] = y + 0.6F;
+    }
+    bytes = encode_tile(t);
+  }
+  PriorMap map(sc.meta, sc.store, all_tiles());
+  Segmenter seg(SegmenterConfig{}, sc.rig, &map);
+  const FrameReport r = seg.segment(sc.frame.view(), sc.nav(sc.true_vehicle), sc.labels);
+  ASSERT_TRUE(r.registration.stage2_ok) << r.registration.reason;
+  const Eigen::Isometry3d err = sc.true_vehicle.inverse() * r.pose;
+  EXPECT_LT(std::abs(err.translation().y()), 0.05) << "ty " << r.registration.ty;
+  EXPECT_LT(std::abs(rpy_deg_from_rotation(err.linear()).z()), 0.1) << "yaw " << r.registration.yaw_deg;
+}
+
 // Found by fuzz_segmenter: a valid-flagged point at 1e25 m overflowed the ROI's and the
 // registration's cell indices. Such points (and NaN/Inf ones) are invalid: label 0, not counted.
 TEST(Segmenter, GarbageCoordinatesAreInvalidPoints) {

@@ -4,7 +4,9 @@
 /// Stage 1: Levenberg–Marquardt over [tz, roll, pitch] fitting live ground points inside the
 /// shrunk ROI to the map's ground surface, with a redescending robust loss so obstacles on the
 /// road do not pull it. Stage 2: distribution-to-distribution (paper eq. 5) over [tx, ty, yaw] on
-/// the boundary cells of largest live height variance and their 8 neighbours.
+/// the boundary cells of largest live height variance and their 8 neighbours, each cell pair's
+/// Mahalanobis distance under a redescending loss (Geman–McClure, scale from the pairs' median)
+/// so that structure the map holds elsewhere than the scan sees it does not pull it.
 /// Both stages work on points already in the map frame (after the prior pose) and return a
 /// correction to apply to them.
 
@@ -34,7 +36,7 @@ struct RegistrationConfig {
   std::size_t top_cells = 48;           ///< boundary cells of largest live height variance kept
   std::size_t min_cell_points = 4;      ///< live points needed in a cell to use it
   std::size_t min_cells = 12;           ///< fewer usable cells: stage 2 skipped (no structure)
-  int outer_iterations = 4;             ///< re-association rounds
+  int outer_iterations = 5;             ///< re-association rounds
   int inner_iterations = 10;            ///< Gauss–Newton steps per round
   float max_txy = 2.0F;                 ///< sanity limits, m
   float max_yaw_deg = 3.0F;
@@ -65,7 +67,7 @@ struct RegistrationResult {
   float scale = 0;               ///< robust scale of the final stage-1 residuals, m
   int iterations1 = 0, iterations2 = 0;
   std::uint32_t cells = 0;       ///< stage 2 cell pairs used
-  float cost_before = 0, cost_after = 0;  ///< stage 2 normalised cost
+  float cost_before = 0, cost_after = 0;  ///< stage 2 robust cost per pair weight, at the prior pose and at the result
   Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();  ///< map ← map (apply to points)
 };
 
@@ -124,6 +126,7 @@ class Registration {
     double n;
   };
   std::vector<Pair> pairs_;
+  std::vector<double> pair_q_;  // a pair's squared Mahalanobis distance (the loss scale's median)
   std::vector<std::int64_t> boundary_keys_;
   std::vector<std::uint8_t> coarse_;  // boundary-neighbourhood occupancy, 8-cell blocks
   Eigen::Vector3d prior_ = Eigen::Vector3d::Zero();  // stage-2 estimate before the current round

@@ -188,5 +188,31 @@ TEST(MapBuilder, ThickGroundLayerIsGroundNotMixed) {
   EXPECT_EQ(cell(b, 20.25, 5.25).cls, core::CellClass::kMixed) << "the box on the ground";
 }
 
+// Up a bench face: a strip of bench floor a cell wide between the crest and the foot of a berm
+// that rises behind it (from below, only that strip of the bench is seen). Too narrow for the
+// width test and for a 3x3 plane (its neighbours are the faces), it is ground: its own points lie
+// level, terrain rises on one side and falls away on the other. The berm's crest, as narrow and
+// as level, has lower terrain on both sides: not ground. The strip is no road edge.
+TEST(MapBuilder, LedgeBetweenAFaceAndABermIsGroundButACrestIsNot) {
+  Pts pts;
+  surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float) {
+    if (x < 20.0F) return 0.0F;                  // road
+    if (x < 22.0F) return 2.0F * (x - 20.0F);    // bench face, 63°, up to 4 m
+    if (x < 22.6F) return 4.0F;                  // the ledge: 0.6 m of bench floor
+    if (x < 24.1F) return 4.0F + (x - 22.6F);    // the berm's face, 45°, up 1.5 m
+    if (x < 24.6F) return 5.5F;                  // its crest, 0.5 m
+    if (x < 26.1F) return 5.5F - (x - 24.6F);    // its far face
+    return 4.0F;                                 // the bench behind the berm
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  EXPECT_EQ(cell(b, 15.25, 0.25).cls, core::CellClass::kGround) << "road";
+  for (const double y : {-5.25, 0.25, 5.25}) {
+    const CellInfo ledge = cell(b, 22.25, y);
+    EXPECT_EQ(ledge.cls, core::CellClass::kGround) << "the ledge at y = " << y;
+    EXPECT_EQ(ledge.flags & core::kCellBoundary, 0) << "y = " << y;
+    EXPECT_NE(cell(b, 24.25, y).cls, core::CellClass::kGround) << "the berm's crest at y = " << y;
+  }
+}
+
 }  // namespace
 }  // namespace pitseg::tools::map

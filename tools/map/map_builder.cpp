@@ -60,6 +60,8 @@ struct Cell {
   float slope_deg = 0;
   bool flat = false;
   bool slope_measured = false;  // the 3x3 plane had enough cells (else the slope is taken as 0)
+  bool level_top = false;  // the cell's own points lie on a gentle plane (a ledge too narrow for the 3x3)
+  bool ledge = false;      // ground of a ledge (ledges()): no road edge, no way onto it from the road
   bool trajectory = false;
   int region = -1;
   bool ground_region = false;
@@ -96,6 +98,7 @@ struct MapBuilder::Impl {
   void make_cells();
   void slopes();
   void regions();
+  void ledges();
   void label_points();
   void cell_layers();
   void boundaries();
@@ -284,6 +287,23 @@ void MapBuilder::Impl::slopes() {
       }
     }
     cl.flat = cl.slope_deg < config.max_ground_slope_deg && steps_ok;
+    // The cell's own points: a plane through them all, gentle, and no taller than a step.
+    if (cl.pts.size() >= 4 && cl.zhigh - cl.zlow < config.max_step) {
+      const double cx = (static_cast<double>(cl.gx) + 0.5) * c, cy = (static_cast<double>(cl.gy) + 0.5) * c;
+      Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d v = Eigen::Vector3d::Zero();
+      for (std::uint32_t i : cl.pts) {
+        const Eigen::Vector3d row(1.0, points[i].x - cx, points[i].y - cy);
+        m += row * row.transpose();
+        v += row * double{points[i].z};
+      }
+      // The points must spread over the cell both ways (not one row along a contour line).
+      const double spread = 0.01 * static_cast<double>(cl.pts.size());  // (0.1 m)² each way
+      if (m(1, 1) > spread && m(2, 2) > spread && std::abs(m.determinant()) > 1e-12) {
+        const Eigen::Vector3d p = m.ldlt().solve(v);
+        cl.level_top = std::atan(std::hypot(p[1], p[2])) * 180.0 / std::numbers::pi < config.max_ground_slope_deg;
+      }
+    }
   }
 }
 
@@ -383,6 +403,66 @@ void MapBuilder::Impl::regions() {
       for (std::uint32_t k : patch) cells[k].ground_region = true;
     }
   }
+  ledges();
+}
+
+void MapBuilder::Impl::ledges() {
+  // A ledge: level ground too narrow for the width test (or for the 3x3 plane: its neighbours
+  // are the faces beside it), with terrain rising on one side and falling away on the other: a
+  // bench floor between a berm or the next face and the crest, of which the road below sees only
+  // a strip. A berm crest, a barrier's or an object's top has lower terrain on every side.
+  std::vector<std::uint32_t> stack, members;
+  std::vector<int> comp(cells.size(), -1);
+  auto candidate = [&](const Cell& cl) { return !cl.ground_region && (cl.flat || cl.level_top); };
+  int next = 0;
+  for (std::uint32_t start = 0; start < cells.size(); ++start) {
+    if (!candidate(cells[start]) || comp[start] >= 0) continue;
+    const int id = next++;
+    members.clear();
+    stack.assign(1, start);
+    comp[start] = id;
+    while (!stack.empty()) {
+      const std::uint32_t k = stack.back();
+      stack.pop_back();
+      members.push_back(k);
+      const Cell& cl = cells[k];
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
+          if (it == cell_index.end() || comp[it->second] >= 0 || !candidate(cells[it->second])) continue;
+          if (std::abs(cells[it->second].zlow - cl.zlow) > config.max_step) continue;
+          comp[it->second] = id;
+          stack.push_back(it->second);
+        }
+      }
+    }
+    if (members.size() < 4) continue;
+    // Its cells with higher terrain within two cells, and with lower: most rise on one side
+    // (the strip's uphill edge is all of it when it is a cell wide), some fall on the other.
+    std::size_t rises = 0, falls = 0;
+    for (std::uint32_t k : members) {
+      const Cell& cl = cells[k];
+      bool up = false, down = false;
+      for (int dy = -2; dy <= 2; ++dy) {
+        for (int dx = -2; dx <= 2; ++dx) {
+          auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
+          if (it == cell_index.end() || comp[it->second] == id) continue;
+          const Cell& nb = cells[it->second];
+          up = up || nb.zlow > cl.zlow + config.max_step;
+          down = down || nb.zlow < cl.zlow - config.max_step;
+        }
+      }
+      rises += up ? 1 : 0;
+      falls += down ? 1 : 0;
+    }
+    if (2 * rises >= members.size() && 4 * falls >= members.size()) {
+      for (std::uint32_t k : members) {
+        cells[k].ground_region = true;
+        cells[k].ledge = true;
+      }
+      ++stats.ledges;
+    }
+  }
 }
 
 void MapBuilder::Impl::label_points() {
@@ -470,8 +550,11 @@ void MapBuilder::Impl::cell_layers() {
 }
 
 void MapBuilder::Impl::boundaries() {
+  // Road edges bound drivable ground; a ledge's edges (a strip up on a bench face) are none: as
+  // boundary points they would cut into the ROI's fill and give registration's stage 2 cells
+  // the road never sees closely.
   for (Cell& cl : cells) {
-    if (std::isnan(cl.gz)) continue;
+    if (std::isnan(cl.gz) || cl.ledge) continue;
     bool edge = false, drop = false;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
@@ -494,7 +577,7 @@ void MapBuilder::Impl::boundaries() {
   // only: next to an existing boundary cell it would thicken the line).
   std::vector<Cell*> extra;
   for (Cell& cl : cells) {
-    if (std::isnan(cl.gz) || (cl.flags & core::kCellBoundary) != 0) continue;
+    if (std::isnan(cl.gz) || cl.ledge || (cl.flags & core::kCellBoundary) != 0) continue;
     bool next_to_boundary = false, rise_beyond = false;
     for (int dy = -2; dy <= 2 && !next_to_boundary; ++dy) {
       for (int dx = -2; dx <= 2; ++dx) {

@@ -67,7 +67,7 @@ struct RegistrationResult {
   float scale = 0;               ///< robust scale of the final stage-1 residuals, m
   int iterations1 = 0, iterations2 = 0;
   std::uint32_t cells = 0;       ///< stage 2 cell pairs used
-  float cost_before = 0, cost_after = 0;  ///< stage 2 robust cost per pair weight, at the prior pose and at the result
+  float cost_before = 0, cost_after = 0;  ///< stage 2 robust cost per pair weight, at the prior pose (first round's loss scale) and at the result (last round's)
   Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();  ///< map ← map (apply to points)
 };
 

@@ -52,6 +52,7 @@ struct Segmenter::Impl {
     pending_updates.reserve(kMaxPointsPerFrame);
     uncovered_idx.reserve(kMaxPointsPerFrame);
     far_idx.reserve(kMaxPointsPerFrame);
+    rest_idx.reserve(kMaxPointsPerFrame);
     far_r.reserve(kMaxPointsPerFrame);
     valid_idx.reserve(kMaxPointsPerFrame);
     ground_cand.reserve(kMaxPointsPerFrame);
@@ -70,6 +71,7 @@ struct Segmenter::Impl {
   std::vector<std::uint8_t> fb_labels;
   std::vector<std::uint32_t> uncovered_idx;
   std::vector<std::uint32_t> far_idx;  // off-map points beyond the partial fallback's reach
+  std::vector<std::uint32_t> rest_idx;  // off-map points extrapolation left unclassified
   std::vector<float> far_r;            // scratch: horizontal ranges of the off-map points
   std::vector<std::uint32_t> low_idx;  // ground points above obstacle_k·σ: candidates for completion
   struct PendingUpdate {
@@ -527,12 +529,13 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     complete_obstacles();
   };
   const bool extrapolation = config_.extrapolate_radius > 0.0F;
-  if (config_.use_fallback && !s.uncovered_idx.empty() &&
-      static_cast<float>(s.uncovered_idx.size()) >= config_.fallback_min_uncovered * static_cast<float>(rep.valid)) {
+  // The map-free segmenter on the points idx (all unclassified so far), out to the ring that
+  // holds fallback_reach_quantile of them; those beyond its reach go to s.far_idx.
+  auto fallback_on = [&](std::span<const std::uint32_t> idx) {
     s.level_points(f, n, &q);
     const float max_range = s.fallback.config().max_range;
     s.far_r.clear();
-    for (std::uint32_t i : s.uncovered_idx) {
+    for (std::uint32_t i : idx) {
       const float r = std::sqrt(s.lx[i] * s.lx[i] + s.ly[i] * s.ly[i]);
       if (r < max_range) s.far_r.push_back(r);  // beyond it the fallback says non-ground anyway
     }
@@ -545,22 +548,38 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     }
     (void)s.segment_levelled(f, n, limit);
     s.far_idx.clear();
-    for (std::uint32_t i : s.uncovered_idx) {
+    for (std::uint32_t i : idx) {
       const std::uint8_t c = s.fb_labels[i];
       if (c == 0) {  // beyond the fallback's reach
         s.far_idx.push_back(i);
         continue;
       }
       labels[i] = static_cast<std::uint8_t>(c | kLabelFallbackBit | (labels[i] & kLabelRoiBit));
-      --rep.unclassified;
+      --rep.unclassified;  // every point of idx was unclassified
       if (c == 1) ++rep.ground;
       if (c == 2) ++rep.nonground;
       ++rep.fallback_points;
     }
+  };
+  if (config_.use_fallback && !s.uncovered_idx.empty() &&
+      static_cast<float>(s.uncovered_idx.size()) >= config_.fallback_min_uncovered * static_cast<float>(rep.valid)) {
+    fallback_on(s.uncovered_idx);
     if (extrapolation && !s.far_idx.empty()) extrapolate(s.far_idx);
     rep.times.fallback = s.now() - t5;
   } else if (extrapolation && !s.uncovered_idx.empty()) {
     extrapolate(s.uncovered_idx);
+    // Extrapolation trusts the map's surface only so far past its edge: when it leaves a patch
+    // worth the work unclassified (the road running on past the survey's reach), the map-free
+    // segmenter labels what it can of it.
+    if (config_.use_fallback && config_.fallback_min_unlabelled > 0.0F) {
+      s.rest_idx.clear();
+      for (std::uint32_t i : s.uncovered_idx) {
+        if (label_class(labels[i]) == LabelClass::kUnclassified) s.rest_idx.push_back(i);
+      }
+      if (static_cast<float>(s.rest_idx.size()) >= config_.fallback_min_unlabelled * static_cast<float>(rep.valid)) {
+        fallback_on(s.rest_idx);
+      }
+    }
     rep.times.fallback = s.now() - t5;  // the off-map points' time, whichever labelled them
   }
   rep.times.total = s.now() - t_start;

@@ -163,6 +163,7 @@ TEST(Segmenter, RoadBeyondTheMapEdgeIsExtrapolatedAlongTheLineOfSight) {
   EXPECT_EQ(on.box_ground, 0U) << "of " << on.box << " box points 0.3 m+ above the road";
   EXPECT_EQ(on.high_ng_ground, 0U) << "of " << on.high_ng << " berm/box points 0.3 m+ above the road";
   EXPECT_GT(r.extrapolated, on.near_road_ground);
+  const std::uint32_t extrapolated = r.extrapolated;
   // 20 m past the edge the continued surface is no longer trusted: no label either way.
   ASSERT_GT(on.far_road, 50U);
   EXPECT_EQ(on.far_road_classified, 0U) << "of " << on.far_road;
@@ -174,6 +175,24 @@ TEST(Segmenter, RoadBeyondTheMapEdgeIsExtrapolatedAlongTheLineOfSight) {
   const Tally without = tally();
   EXPECT_EQ(without.near_road_ground, 0U);
   EXPECT_EQ(without.near_road_unclassified, without.near_road);
+
+  // With fallback_min_unlabelled the map-free segmenter labels what extrapolation left: the far
+  // road becomes ground (flagged 0x40), the box does not; what extrapolation labelled stays.
+  SegmenterConfig rest = cfg;
+  rest.fallback_min_unlabelled = 0.001F;
+  run(rest, r);
+  ASSERT_EQ(r.fallback, FallbackReason::kNone);
+  EXPECT_GT(r.fallback_points, 0U);
+  EXPECT_EQ(r.extrapolated, extrapolated);
+  const Tally filled = tally();
+  std::size_t far_ground_flagged = 0;
+  for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+    if (label_fallback(sc.labels[i]) && label_class(sc.labels[i]) == LabelClass::kGround) ++far_ground_flagged;
+  }
+  EXPECT_GE(double(filled.far_road_classified), 0.95 * double(filled.far_road)) << "of " << filled.far_road;
+  EXPECT_GT(far_ground_flagged, filled.far_road / 2);
+  EXPECT_EQ(filled.box_ground, 0U) << "of " << filled.box << " box points";
+  EXPECT_EQ(filled.near_road_ground, on.near_road_ground);
 }
 
 // A frame partly off the map (the map ends 25 m ahead; most of the road the lidar sees is beyond

@@ -54,6 +54,7 @@ TEST(DaemonConfig, SegmenterDefaultsAreTheCores) {
   EXPECT_EQ(a.min_fix, b.min_fix);
   EXPECT_EQ(a.min_coverage, b.min_coverage);
   EXPECT_EQ(a.fallback_reach_quantile, b.fallback_reach_quantile);
+  EXPECT_EQ(a.fallback_min_unlabelled, b.fallback_min_unlabelled);
   EXPECT_EQ(a.background.k, b.background.k);
   EXPECT_EQ(a.background.frozen, b.background.frozen);
   EXPECT_EQ(a.background.update_rate, b.background.update_rate);

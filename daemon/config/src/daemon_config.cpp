@@ -370,6 +370,9 @@ const std::vector<Field>& fields() {
     v.push_back(real_field<float>("core.segmenter.fallback_reach_quantile",
                                   "partly off the map: the fallback reaches this share of the off-map points (1: all)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.fallback_reach_quantile; }, 0.0, 1.0));
+    v.push_back(real_field<float>("core.segmenter.fallback_min_unlabelled",
+                                  "off-map points extrapolation leaves unclassified: the fallback labels them from this share of the valid points (0: never)",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.fallback_min_unlabelled; }, 0.0, 1.0));
     v.push_back(real_field<float>("core.segmenter.background_k", "non-ground beyond k sigma of the cell's ground height",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.background_k; }, 0.5, 50.0));
     v.push_back(bool_field("core.segmenter.frozen", "never update the map's Gaussians online",
@@ -679,6 +682,7 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.min_fix = s.min_fix;
   c.min_coverage = s.min_coverage;
   c.fallback_reach_quantile = s.fallback_reach_quantile;
+  c.fallback_min_unlabelled = s.fallback_min_unlabelled;
   c.background.k = s.background_k;
   c.background.frozen = s.frozen;
   c.background.update_rate = s.update_rate;

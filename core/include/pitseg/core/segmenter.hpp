@@ -70,6 +70,13 @@ struct SegmenterConfig {
   /// work for a handful of far points); the farthest few are labelled like the few points off a
   /// mostly mapped frame (below). 1 = out to the farthest.
   float fallback_reach_quantile = 0.99F;
+  /// In a frame with fewer points off the map, those that extrapolation (below) leaves
+  /// unclassified are labelled by the fallback when they are at least this fraction of the valid
+  /// points (a patch of road running on past the survey's reach). 0 (the default) leaves them
+  /// unclassified: such a frame pays for extrapolation and the fallback both (3–6 ms more), and
+  /// the drives that reach past their map do it often enough to take the daemon's p99 over its
+  /// 10 ms budget (docs/daemon.md). For replay and where labels matter more than latency.
+  float fallback_min_unlabelled = 0.0F;
   /// Points off the map below that fraction are judged against the nearest mapped ground within
   /// this distance (its plane extrapolated, with a wider threshold); else unclassified.
   float extrapolate_radius = 4.0F;

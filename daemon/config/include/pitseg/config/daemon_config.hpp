@@ -75,6 +75,7 @@ struct SegmenterSettings {
   core::NavFix min_fix = core::SegmenterConfig{}.min_fix;
   float min_coverage = core::SegmenterConfig{}.min_coverage;
   float fallback_reach_quantile = core::SegmenterConfig{}.fallback_reach_quantile;
+  float fallback_min_unlabelled = core::SegmenterConfig{}.fallback_min_unlabelled;
   float background_k = core::SegmenterConfig{}.background.k;
   bool frozen = core::SegmenterConfig{}.background.frozen;
   float update_rate = core::SegmenterConfig{}.background.update_rate;

@@ -94,6 +94,31 @@ struct MapBuilder::Impl {
     return it == cell_index.end() ? nullptr : &cells[it->second];
   }
 
+  /// The connected component of `start`: cells within `radius` (each axis) of a member that
+  /// `joins(member, cell, dx, dy)` accepts and whose `id_of(index)` is still -1; each gets `id`.
+  /// Fills members (start first); stack is scratch.
+  template <class IdOf, class Joins>
+  void grow(std::uint32_t start, int id, int radius, IdOf id_of, Joins joins, std::vector<std::uint32_t>& stack,
+            std::vector<std::uint32_t>& members) {
+    members.clear();
+    stack.assign(1, start);
+    id_of(start) = id;
+    while (!stack.empty()) {
+      const std::uint32_t k = stack.back();
+      stack.pop_back();
+      members.push_back(k);
+      const Cell& cl = cells[k];
+      for (int dy = -radius; dy <= radius; ++dy) {
+        for (int dx = -radius; dx <= radius; ++dx) {
+          auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
+          if (it == cell_index.end() || id_of(it->second) >= 0 || !joins(cl, cells[it->second], dx, dy)) continue;
+          id_of(it->second) = id;
+          stack.push_back(it->second);
+        }
+      }
+    }
+  }
+
   void filter_voxels();
   void make_cells();
   void slopes();
@@ -321,27 +346,13 @@ void MapBuilder::Impl::regions() {
   for (std::uint32_t start = 0; start < cells.size(); ++start) {
     if (!cells[start].flat || cells[start].region >= 0) continue;
     const int id = next++;
-    members.clear();
-    stack.assign(1, start);
-    cells[start].region = id;
-    while (!stack.empty()) {
-      const std::uint32_t k = stack.back();
-      stack.pop_back();
-      members.push_back(k);
-      const Cell& cl = cells[k];
-      for (int dy = -3; dy <= 3; ++dy) {
-        for (int dx = -3; dx <= 3; ++dx) {
-          auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
-          if (it == cell_index.end()) continue;
-          Cell& nb = cells[it->second];
-          if (!nb.flat || nb.region >= 0) continue;
+    grow(
+        start, id, 3, [&](std::uint32_t k) -> int& { return cells[k].region; },
+        [&](const Cell& cl, const Cell& nb, int dx, int dy) {
           const double dist = config.cell * std::hypot(dx, dy);
-          if (std::abs(nb.zlow - cl.zlow) > config.max_step + 0.5 * dist * tan_max) continue;
-          nb.region = id;
-          stack.push_back(it->second);
-        }
-      }
-    }
+          return nb.flat && std::abs(nb.zlow - cl.zlow) <= config.max_step + 0.5 * dist * tan_max;
+        },
+        stack, members);
     bool route = false, wide = false, rises = false, lower = false;
     for (std::uint32_t k : members) {
       const Cell& cl = cells[k];
@@ -403,7 +414,6 @@ void MapBuilder::Impl::regions() {
       for (std::uint32_t k : patch) cells[k].ground_region = true;
     }
   }
-  ledges();
 }
 
 void MapBuilder::Impl::ledges() {
@@ -418,24 +428,12 @@ void MapBuilder::Impl::ledges() {
   for (std::uint32_t start = 0; start < cells.size(); ++start) {
     if (!candidate(cells[start]) || comp[start] >= 0) continue;
     const int id = next++;
-    members.clear();
-    stack.assign(1, start);
-    comp[start] = id;
-    while (!stack.empty()) {
-      const std::uint32_t k = stack.back();
-      stack.pop_back();
-      members.push_back(k);
-      const Cell& cl = cells[k];
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
-          if (it == cell_index.end() || comp[it->second] >= 0 || !candidate(cells[it->second])) continue;
-          if (std::abs(cells[it->second].zlow - cl.zlow) > config.max_step) continue;
-          comp[it->second] = id;
-          stack.push_back(it->second);
-        }
-      }
-    }
+    grow(
+        start, id, 1, [&](std::uint32_t k) -> int& { return comp[k]; },
+        [&](const Cell& cl, const Cell& nb, int, int) {
+          return candidate(nb) && std::abs(nb.zlow - cl.zlow) <= config.max_step;
+        },
+        stack, members);
     if (members.size() < 4) continue;
     // Its cells with higher terrain within two cells, and with lower: most rise on one side
     // (the strip's uphill edge is all of it when it is a cell wide), some fall on the other.
@@ -804,6 +802,7 @@ void MapBuilder::finish() {
   s.make_cells();
   s.slopes();
   s.regions();
+  s.ledges();
   s.label_points();
   s.cell_layers();
   s.boundaries();

@@ -275,8 +275,8 @@ FallbackSegmenter::Reference FallbackSegmenter::find_reference(std::uint32_t rin
 }
 
 // The reference ground extrapolated to (x, y) at range r > 0: the reference plane evaluated at
-// its ring's outer edge on the ray to (x, y), continued with its slope along the ray clamped to
-// +-max_grade. The gap is what max_grade must cover.
+// its ring's outer edge on the ray to (x, y), continued with its slope along the ray when that
+// is within +-max_grade (else level). The gap is what max_grade must cover.
 FallbackSegmenter::Prediction FallbackSegmenter::predict(const Reference& ref, float x, float y,
                                                          float r) const noexcept {
   Prediction p;
@@ -288,24 +288,31 @@ FallbackSegmenter::Prediction FallbackSegmenter::predict(const Reference& ref, f
   const Patch& q = *ref.plane;
   const float ux = x / r;
   const float uy = y / r;
-  // The plane at the ring's edge on the ray, reached from its inlier centroid with the slope
-  // clamped like the extrapolation along the ray: a steep-ish plane (accepted up to
-  // max_ground_slope_deg, or a line fit whose tilt was borrowed) carried a few metres sideways to
-  // the ray must not drop or lift the ground by more than max_grade allows.
+  // The plane at the ring's edge on the ray, reached from its inlier centroid like the
+  // extrapolation along the ray: a plane tilted that way by more than a road's grade (accepted up
+  // to max_ground_slope_deg: a few low points of a patch taken by a berm or a vehicle, or a line
+  // fit whose tilt was borrowed) is not a road's tilt and is not continued; the ground is taken
+  // as level. Clamped to max_grade instead, such a tilt uses up the allowance before the gap does,
+  // and a road climbing the other way beyond it reads as an object.
   const float zb = carried(q, ux * ref.outer, uy * ref.outer);
-  const float slope =
-      std::clamp(-(q.nx * ux + q.ny * uy) / q.nz, -config_.max_grade, config_.max_grade);
+  const float slope = within_grade(-(q.nx * ux + q.ny * uy) / q.nz, 1.0F);
   p.gap = std::max(r - ref.outer, 0.0F);
   p.z = zb + slope * p.gap;
   return p;
 }
 
-// A ground patch's surface carried to (x, y): its plane from the inlier centroid, the height
-// change clamped to +-max_grade per metre.
+// A ground patch's surface carried to (x, y): its plane from the inlier centroid, unless it
+// climbs or falls that way by more than max_grade per metre (not a road's tilt: the few low
+// points of a patch taken by a berm or a vehicle), then level from the centroid.
 float FallbackSegmenter::carried(const Patch& q, float x, float y) const noexcept {
   const float dx = x - q.cx, dy = y - q.cy;
-  const float lim = config_.max_grade * std::sqrt(dx * dx + dy * dy);
-  return q.cz + std::clamp(-(q.nx * dx + q.ny * dy) / q.nz, -lim, lim);
+  return q.cz + within_grade(-(q.nx * dx + q.ny * dy) / q.nz, std::sqrt(dx * dx + dy * dy));
+}
+
+// A ground plane's rise over a run: itself when a road could climb or fall that much
+// (max_grade), else 0 (that tilt is not a road's; the ground is taken as level).
+float FallbackSegmenter::within_grade(float rise, float run) const noexcept {
+  return std::abs(rise) <= config_.max_grade * run ? rise : 0.0F;
 }
 
 // A neighbouring ground patch's surface continued sideways to (x, y); kNoGround beyond

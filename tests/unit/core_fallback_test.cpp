@@ -261,6 +261,29 @@ TEST(Fallback, IsDeterministicAndStateless) {
   EXPECT_EQ(r1.patches_steep, r2.patches_steep);
 }
 
+// The fallback's labels for points of an M1 3.5 m up (level frame), all valid.
+std::vector<std::uint8_t> segment_m1(const std::vector<float>& x, const std::vector<float>& y,
+                                     const std::vector<float>& z) {
+  std::vector<std::uint8_t> valid(x.size(), 1), labels(x.size(), 0);
+  FallbackConfig cfg;
+  cfg.sensor_height = 3.5F;
+  FallbackSegmenter seg(cfg);
+  (void)seg.segment(x, y, z, valid, labels);
+  return labels;
+}
+
+// The level frame of an M1 3.5 m up on a truck climbing an 8 % grade: the road seen 8-30 m ahead,
+// from 6 m right to y_left, on a 0.25 m grid (the hood hides it nearer).
+void add_climbing_road(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z, float y_left) {
+  for (float gx = 8.0F; gx <= 30.0F; gx += 0.25F) {
+    for (float gy = -6.0F; gy <= y_left; gy += 0.25F) {
+      x.push_back(gx);
+      y.push_back(gy);
+      z.push_back(-3.5F + 0.08F * gx);
+    }
+  }
+}
+
 TEST(Fallback, DustStreakBesideAHiddenNearPatchDoesNotRejectTheRoadBeyond) {
   // Level frame of an M1 3.5 m up on a truck climbing an 8 % grade. The hood hides the ground
   // out to 8 m straight ahead, so the nearest ring's patch there is empty. In the patch beside
@@ -269,13 +292,7 @@ TEST(Fallback, DustStreakBesideAHiddenNearPatchDoesNotRejectTheRoadBeyond) {
   // carried sideways it puts the ground a metre low, and the climbing road 8-12 m out would be
   // "elevated" above it.
   std::vector<float> x, y, z;
-  for (float gx = 8.0F; gx <= 30.0F; gx += 0.25F) {
-    for (float gy = -6.0F; gy <= 6.0F; gy += 0.25F) {
-      x.push_back(gx);
-      y.push_back(gy);
-      z.push_back(-3.5F + 0.08F * gx);
-    }
-  }
+  add_climbing_road(x, y, z, 6.0F);
   const std::size_t road = x.size();
   constexpr float kDeg = std::numbers::pi_v<float> / 180.0F;
   for (int k = 0; k < 40; ++k) {  // the dust streak: range 7.3 m, azimuth 25..42 degrees
@@ -284,11 +301,7 @@ TEST(Fallback, DustStreakBesideAHiddenNearPatchDoesNotRejectTheRoadBeyond) {
     y.push_back(7.3F * std::sin(az));
     z.push_back(-2.9F + 0.7F * static_cast<float>(k) / 39.0F);
   }
-  std::vector<std::uint8_t> valid(x.size(), 1), labels(x.size(), 0);
-  FallbackConfig cfg;
-  cfg.sensor_height = 3.5F;
-  FallbackSegmenter seg(cfg);
-  (void)seg.segment(x, y, z, valid, labels);
+  const std::vector<std::uint8_t> labels = segment_m1(x, y, z);
   std::size_t near = 0, near_ground = 0, all_ground = 0;
   for (std::size_t i = 0; i < road; ++i) {
     all_ground += labels[i] == 1 ? 1U : 0U;
@@ -300,6 +313,46 @@ TEST(Fallback, DustStreakBesideAHiddenNearPatchDoesNotRejectTheRoadBeyond) {
   }
   ASSERT_GT(near, 100U);
   EXPECT_GE(static_cast<double>(near_ground), 0.99 * static_cast<double>(near));
+  EXPECT_GE(static_cast<double>(all_ground), 0.99 * static_cast<double>(road));
+}
+
+TEST(Fallback, ASteepPlaneOfAFewLowPointsIsNotContinuedToTheRoadBeyond) {
+  // Level frame of an M1 3.5 m up on a truck climbing an 8 % grade; the hood hides the ground
+  // out to 8 m straight ahead. In the nearest ring beside it a vehicle stands, and all the ground
+  // seen there is a few points at its foot that fall away at 16 degrees (accepted as ground: under
+  // max_ground_slope, but steeper than any road). Continued at max_grade, carried and then
+  // extrapolated, that plane puts the ground 0.8 m low under the climbing road 8-12 m out, which
+  // would read as an object.
+  std::vector<float> x, y, z;
+  add_climbing_road(x, y, z, 8.0F);
+  const std::size_t road = x.size();
+  constexpr float kDeg = std::numbers::pi_v<float> / 180.0F;
+  const float tilt = std::tan(16.0F * kDeg);
+  for (int k = 0; k < 36; ++k) {  // the low points: range 6.0-7.3 m, azimuth 26..41 degrees
+    const float az = (26.0F + 15.0F * static_cast<float>(k % 6) / 5.0F) * kDeg;
+    const float r = 6.0F + 1.3F * static_cast<float>(k / 6) / 5.0F;
+    x.push_back(r * std::cos(az));
+    y.push_back(r * std::sin(az));
+    z.push_back(-3.0F - tilt * (r - 6.0F));
+  }
+  for (int k = 0; k < 300; ++k) {  // the vehicle's side at 5.5 m, 0.5-3 m above its foot
+    const float az = (26.0F + 15.0F * static_cast<float>(k % 15) / 14.0F) * kDeg;
+    x.push_back(5.5F * std::cos(az));
+    y.push_back(5.5F * std::sin(az));
+    z.push_back(-2.5F + 2.5F * static_cast<float>(k / 15) / 19.0F);
+  }
+  const std::vector<std::uint8_t> labels = segment_m1(x, y, z);
+  std::size_t beyond = 0, beyond_ground = 0, all_ground = 0;
+  for (std::size_t i = 0; i < road; ++i) {
+    all_ground += labels[i] == 1 ? 1U : 0U;
+    const float r = std::hypot(x[i], y[i]), az = std::atan2(y[i], x[i]);
+    if (r < 12.4F && az > 22.5F * kDeg && az < 45.0F * kDeg) {
+      ++beyond;
+      beyond_ground += labels[i] == 1 ? 1U : 0U;
+    }
+  }
+  ASSERT_GT(beyond, 100U);
+  EXPECT_GE(static_cast<double>(beyond_ground), 0.99 * static_cast<double>(beyond)) << beyond_ground << " of " << beyond;
   EXPECT_GE(static_cast<double>(all_ground), 0.99 * static_cast<double>(road));
 }
 

@@ -83,7 +83,8 @@ struct FallbackConfig {
   float max_step = 0.3F;
   /// Largest ground slope change to allow per metre of gap between a patch and the ground found
   /// further in (10 % road grade plus levelling error), m/m. Also bounds the slope used to
-  /// extrapolate that ground across empty patches.
+  /// extrapolate that ground across empty patches: a ground plane steeper than this is not
+  /// continued at all (taken as level).
   float max_grade = 0.15F;
   /// Points in a patch without a usable plane are ground when at most ground_distance above the
   /// neighbouring ground extrapolated to them, if that ground is at most this far away, m.
@@ -179,6 +180,7 @@ class FallbackSegmenter {
   [[nodiscard]] Prediction predict(const Reference& ref, float x, float y, float r) const noexcept;
   [[nodiscard]] float carried(const Patch& q, float x, float y) const noexcept;
   [[nodiscard]] float beside(const Patch& q, float x, float y) const noexcept;
+  [[nodiscard]] float within_grade(float rise, float run) const noexcept;
 
   FallbackConfig config_;
   std::size_t max_points_;

@@ -72,7 +72,7 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
   cells_.resize(kMaxCells);
   candidates_.reserve(config.max_candidates);
   pairs_.reserve(config.top_cells * 9 + 8);
-  pair_q_.resize(config.top_cells * 9 + 8);
+  pair_q_.resize(pairs_.capacity());  // pairs_ never grows past its capacity
   boundary_keys_.reserve(config.max_boundary_cells);
   coarse_.resize(256 * 256);
 }

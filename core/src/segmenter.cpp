@@ -37,6 +37,17 @@ FallbackConfig fallback_config(const SegmenterConfig& c, const Rig& r) {
   return f;
 }
 
+namespace {
+/// An obstacle point in the cell this frame; strong: well above the threshold.
+inline void mark_obstacle(RuntimeCell& c, std::uint32_t frame, bool strong) noexcept {
+  if (c.obstacle_stamp != frame) {
+    c.obstacle_stamp = frame;
+    c.obstacle_strong = 0;
+  }
+  if (strong) c.obstacle_strong = 1;
+}
+}  // namespace
+
 struct Segmenter::Impl {
   Impl(const SegmenterConfig& c, const Rig& r, PriorMap* m, ClockFn clk)
       : rig(r), map(m), clock(clk), roi(c.roi), registration(c.registration),
@@ -56,6 +67,9 @@ struct Segmenter::Impl {
     far_r.reserve(kMaxPointsPerFrame);
     valid_idx.reserve(kMaxPointsPerFrame);
     ground_cand.reserve(kMaxPointsPerFrame);
+    ground_next.resize(kMaxPointsPerFrame);
+    listed_cells.reserve(kMaxPointsPerFrame);
+    foot_idx.reserve(kMaxPointsPerFrame);
     boundary.resize(kMaxBoundary);
   }
   std::int64_t now() const noexcept { return clock != nullptr ? clock() : 0; }
@@ -74,6 +88,11 @@ struct Segmenter::Impl {
   std::vector<std::uint32_t> rest_idx;  // off-map points extrapolation left unclassified
   std::vector<float> far_r;            // scratch: horizontal ranges of the off-map points
   std::vector<std::uint32_t> low_idx;  // ground points above obstacle_k·σ: candidates for completion
+  // Obstacle feet: per cell, a list of its ground points (head in RuntimeCell::ground_head, the
+  // links here); the cells whose head was set, to clear them; the low non-ground points to test.
+  std::vector<std::uint32_t> ground_next;
+  std::vector<RuntimeCell*> listed_cells;
+  std::vector<std::uint32_t> foot_idx;
   struct PendingUpdate {
     MapTile* tile;
     std::uint32_t index;
@@ -161,6 +180,8 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   s.valid_idx.clear();
   s.uncovered_idx.clear();
   s.low_idx.clear();
+  s.listed_cells.clear();
+  s.foot_idx.clear();
   s.pending_updates.clear();
   // Branch-free: write every index, advance only past the valid ones (NaN fails the compares).
   std::fill(labels.begin(), labels.end(), std::uint8_t{0});
@@ -313,10 +334,22 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   const float horiz_var_per_m2 = tilt_sigma * tilt_sigma + angle_sigma * angle_sigma;
   const float range_var = bg.range_sigma * bg.range_sigma;
   const bool update = !bg.frozen && bg.update_rate > 0.0F && registered;
+  const bool feet = bg.foot_radius > 0.0F;
   const Eigen::Vector3d lidar_map = corr * (q.pose * lidar_in_vehicle);
   const auto sx = static_cast<float>(lidar_map.x());
   const auto sy = static_cast<float>(lidar_map.y());
   const auto sz = static_cast<float>(lidar_map.z());
+  // The loop's constants in locals: the label stores go through an unsigned char pointer, which
+  // may alias the configuration, so the compiler would reload it for every point.
+  const float bg_k = bg.k, k_below = bg.k_below, max_threshold = bg.max_threshold;
+  const float interp_var = bg.interpolated_sigma * bg.interpolated_sigma;
+  // Ground points above low_k·σ are candidates for obstacle completion (obstacle_k) or for the
+  // feet (foot_k); a switched-off rule has an infinite factor.
+  constexpr float kOff = std::numeric_limits<float>::infinity();
+  const float obstacle_margin = bg.obstacle_margin, foot_max_dz = bg.foot_max_dz, update_gate = bg.update_gate;
+  const float obstacle_k = bg.obstacle_k > 0.0F ? bg.obstacle_k : kOff;
+  const float foot_k = feet ? bg.foot_k : kOff;
+  const float low_k = std::min(obstacle_k, foot_k);
   for (std::uint32_t i : s.valid_idx) {
     const float x = s.mx[i], y = s.my[i], z = s.mz[i];
     const bool in_roi = s.roi_valid && s.roi.in_roi(x, y);
@@ -330,23 +363,33 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       // truck, grazing far away). Angular and attitude errors grow with horizontal distance.
       float var = base_var + c.rt().var + range_var * (dzh * dzh) / std::max(range2, 1e-6F) +
                   horiz_var_per_m2 * dh2;
-      if ((c.flags() & kCellInterpolated) != 0) var += bg.interpolated_sigma * bg.interpolated_sigma;
+      if ((c.flags() & kCellInterpolated) != 0) var += interp_var;
       const float sigma = std::sqrt(var);
       const float d = z - c.ground_at(x, y);
-      const float above = std::min(bg.k * sigma, bg.max_threshold);
-      const float below = bg.k_below * sigma;
+      const float above = std::min(bg_k * sigma, max_threshold);
+      const float below = k_below * sigma;
       const bool ground = d <= above && d >= -below;
       cls = static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround);
-      if (!ground && d > above) {
-        c.rt().obstacle_stamp = s.frame_counter;
-      } else if (ground && bg.obstacle_k > 0.0F && d > bg.obstacle_k * sigma) {
-        s.low_idx.push_back(i);
-      }
-      if (ground && update && std::abs(d) <= bg.update_gate * sigma &&
-          c.rt().update_stamp != s.frame_counter) {
-        // Once per cell per frame; applied below, after the frame's obstacles are known.
-        c.rt().update_stamp = s.frame_counter;
-        s.pending_updates.push_back({c.tile, c.index, d, x, y});
+      if (!ground) {
+        if (d > above) {
+          mark_obstacle(c.rt(), s.frame_counter, d > above + obstacle_margin);
+          if (feet && d <= above + foot_max_dz) s.foot_idx.push_back(i);
+        }
+      } else {
+        if (d > low_k * sigma) {  // high in the band: may be an obstacle's low part
+          if (d > foot_k * sigma) {
+            RuntimeCell& rc = c.rt();
+            if (rc.ground_head == 0) s.listed_cells.push_back(&rc);
+            s.ground_next[i] = rc.ground_head;
+            rc.ground_head = i + 1;
+          }
+          if (d > obstacle_k * sigma) s.low_idx.push_back(i);
+        }
+        if (update && std::abs(d) <= update_gate * sigma && c.rt().update_stamp != s.frame_counter) {
+          // Once per cell per frame; applied below, after the frame's obstacles are known.
+          c.rt().update_stamp = s.frame_counter;
+          s.pending_updates.push_back({c.tile, c.index, d, x, y});
+        }
       }
     } else if (c.cell_class() == CellClass::kNonGround) {
       cls = static_cast<std::uint8_t>(LabelClass::kNonGround);
@@ -363,37 +406,79 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // Obstacle completion: low points next to an obstacle's clearly non-ground points join it.
   const float cell_size = s.map->metadata().cell_size;
   // Whether (x, y)'s cell or one of its eight neighbours held a clearly non-ground point this frame.
-  auto obstacle_near = [&](float x, float y) {
+  // strong: only cells with an obstacle's body in them count.
+  auto obstacle_near = [&](float x, float y, bool strong) {
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const CellRef c = map_at.cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size);
-        if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter) return true;
+        if (c.loaded() && c.rt().obstacle_stamp == s.frame_counter && (!strong || c.rt().obstacle_strong != 0)) {
+          return true;
+        }
       }
     }
     return false;
   };
+  // Ground point i is part of an obstacle: non-ground, and its cell (when loaded) is not
+  // background this frame.
+  auto join_obstacle = [&](std::uint32_t i, RuntimeCell* cell) {
+    if (cell != nullptr) mark_obstacle(*cell, s.frame_counter, false);
+    labels[i] = static_cast<std::uint8_t>(static_cast<std::uint8_t>(LabelClass::kNonGround) |
+                                          (labels[i] & kLabelRoiBit));
+    --rep.ground;
+    ++rep.nonground;
+    ++rep.completed;
+  };
   auto complete_obstacles = [&] {
     for (std::uint32_t i : s.low_idx) {
-      if (!obstacle_near(s.mx[i], s.my[i])) continue;
-      {
-        // The point is part of an obstacle: its cell is not background this frame.
-        const CellRef own = map_at.cell(s.mx[i], s.my[i]);
-        if (own.loaded()) own.rt().obstacle_stamp = s.frame_counter;
-      }
-      labels[i] = static_cast<std::uint8_t>(static_cast<std::uint8_t>(LabelClass::kNonGround) |
-                                            (labels[i] & kLabelRoiBit));
-      --rep.ground;
-      ++rep.nonground;
+      if (!obstacle_near(s.mx[i], s.my[i], true)) continue;
+      const CellRef own = map_at.cell(s.mx[i], s.my[i]);
+      join_obstacle(i, own.loaded() ? &own.rt() : nullptr);
     }
   };
   complete_obstacles();
+  // Obstacle feet: a ground point with a clearly non-ground point steeply above it, close by,
+  // lies on the obstacle's face. The disc of foot_radius (at most half a cell) meets at most four
+  // cells.
+  auto complete_feet = [&] {
+    const float r = std::min(bg.foot_radius, 0.5F * cell_size), r2 = r * r;
+    const auto foot_per_m = static_cast<float>(std::tan(static_cast<double>(bg.foot_step_deg) * kDeg));
+    for (std::uint32_t j : s.foot_idx) {
+      const float qx = s.mx[j], qy = s.my[j], qz = s.mz[j];
+      // A face is hit line after line: the next point up lies about a line's spacing higher (the
+      // range times the lidar's vertical step). A point farther above is something else: dust
+      // over the road, a body over the wheels.
+      const float max_dz = std::min(bg.foot_max_dz, bg.foot_dz0 + std::hypot(qx - sx, qy - sy) * foot_per_m);
+      RuntimeCell* seen[4];
+      int nseen = 0;
+      for (const float oy : {-r, r}) {
+        for (const float ox : {-r, r}) {
+          const CellRef c = map_at.cell(qx + ox, qy + oy);
+          if (!c.loaded()) continue;
+          RuntimeCell* rc = &c.rt();
+          if (std::find(seen, seen + nseen, rc) != seen + nseen) continue;
+          seen[nseen++] = rc;
+          for (std::uint32_t link = rc->ground_head; link != 0; link = s.ground_next[link - 1]) {
+            const std::uint32_t p = link - 1;
+            const float dx = s.mx[p] - qx, dy = s.my[p] - qy;
+            const float h2 = dx * dx + dy * dy;
+            if (h2 > r2) continue;
+            const float dz = qz - s.mz[p];  // rise >= foot_slope x run, at most max_dz
+            if (dz <= 0.0F || dz > max_dz || dz * dz < bg.foot_slope * bg.foot_slope * h2) continue;
+            if (label_class(labels[p]) == LabelClass::kGround) join_obstacle(p, rc);
+          }
+        }
+      }
+    }
+    for (RuntimeCell* rc : s.listed_cells) rc->ground_head = 0;
+  };
+  if (feet) complete_feet();
   // Online update (paper Eq. 11) as a running mean and variance, only in cells with no obstacle
   // point this frame in them or next to them: the low ground-labelled points at the foot of a
   // parked truck or a rock would otherwise lift the map's ground there pass after pass, and with
   // it the threshold, until the obstacle's lower part reads as ground. A rock's sloping flank
   // reaches a cell beyond the ones its clearly non-ground points fall in.
   for (const Impl::PendingUpdate& u : s.pending_updates) {
-    if (obstacle_near(u.x, u.y)) continue;  // the point's own cell included
+    if (obstacle_near(u.x, u.y, false)) continue;  // the point's own cell included
     RuntimeCell& rc = u.tile->runtime[u.index];
     const float p = bg.update_rate;
     rc.z += p * u.d;
@@ -484,7 +569,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const CellRef own = map_at.cell(x, y);
       if (own.loaded()) {
         if (!ground && d > 0.0F) {
-          own.rt().obstacle_stamp = s.frame_counter;
+          mark_obstacle(own.rt(), s.frame_counter, d > bg.k * sigma + bg.obstacle_margin);
         } else if (ground && bg.obstacle_k > 0.0F && d > bg.obstacle_k * std::sqrt(var - gs * gs)) {
           s.low_idx.push_back(i);
         }

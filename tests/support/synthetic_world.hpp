@@ -3,6 +3,8 @@
 // its prior map (built by sampling the surface, as a survey would see it) and live frames.
 
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>
@@ -140,11 +142,15 @@ inline Eigen::Isometry3d road_pose(const Road& road, double x, double y) {
   return t;
 }
 
+/// Ray parameter of a ray's first hit on extra (non-ground) objects, infinity for none.
+using RayHit = std::function<double(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir)>;
+
 /// A live frame of points in the lidar frame, seen from the TRUE lidar pose: the road, the
-/// berms, and a 2 m x 2 m x 1.5 m box ahead. truth gets 1 ground / 2 non-ground per point.
+/// berms, a 2 m x 2 m x 1.5 m box ahead and any extra objects (non-ground). truth gets
+/// 1 ground / 2 non-ground per point.
 inline void make_frame(const Road& road, const Eigen::Isometry3d& map_from_lidar, core::Frame& f,
                        std::vector<std::uint8_t>& truth, std::vector<std::uint8_t>& in_road,
-                       double box_x, double noise = 0.01, unsigned seed = 1) {
+                       double box_x, double noise = 0.01, unsigned seed = 1, const RayHit& extra = {}) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> nz(0.0, noise);
   f.resize(core::kPointsPerFrameSingle);
@@ -192,6 +198,14 @@ inline void make_frame(const Road& road, const Eigen::Isometry3d& map_from_lidar
         p = o + hi * dir;
         hit = true;
         break;
+      }
+      if (extra) {
+        const double te = extra(o, dir);
+        if (te < (hit ? (p - o).norm() : std::numeric_limits<double>::infinity())) {
+          p = o + te * dir;
+          cls = 2;
+          hit = true;
+        }
       }
       if (!hit) {
         f.valid()[i] = 0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "pitseg/core/labels.hpp"
@@ -302,6 +303,186 @@ TEST(Segmenter, FallbackReasons) {
   Eigen::Isometry3d far = sc.true_vehicle;
   far.translation().x() += 5000;
   EXPECT_EQ(seg.segment(sc.frame.view(), sc.nav(far), sc.labels).fallback, FallbackReason::kNoMap);
+}
+
+// Six half-buried rocks 6-26 m ahead of the lidar (ellipsoids 1 x 0.8 x 0.6 m, a third of their
+// height below ground) in the Scene's frame, with the given range noise.
+struct Rock {
+  Eigen::Vector3d c, axes;
+};
+std::vector<Rock> add_rocks(Scene& sc, double noise) {
+  std::vector<Rock> rocks;
+  const double xs[] = {30.0, 34.0, 38.0, 42.0, 46.0, 50.0};
+  const double ys[] = {-3.0, 2.5, -1.0, 4.0, -4.5, 1.5};
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector3d axes(0.5, 0.4, 0.3);
+    rocks.push_back({Eigen::Vector3d(xs[k], ys[k], sc.road.road_z(xs[k], ys[k]) + 0.7 * axes.z()), axes});
+  }
+  const test::RayHit hit_rocks = [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Rock& r : rocks) {
+      const Eigen::Vector3d oo = (o - r.c).cwiseQuotient(r.axes), dd = d.cwiseQuotient(r.axes);
+      const double a = dd.squaredNorm(), b = oo.dot(dd), c = oo.squaredNorm() - 1.0;
+      const double disc = b * b - a * c;
+      if (disc < 0) continue;
+      const double t = (-b - std::sqrt(disc)) / a;
+      if (t > 0 && t < best) best = t;
+    }
+    return best;
+  };
+  test::make_frame(sc.road, sc.true_vehicle * sc.rig.vehicle_from_lidar, sc.frame, sc.truth, sc.in_road, 55.0,
+                   noise, 1, hit_rocks);
+  return rocks;
+}
+bool on_rock(const std::vector<Rock>& rocks, const Eigen::Vector3d& p, double margin) {
+  for (const Rock& r : rocks) {
+    if (std::hypot(p.x() - r.c.x(), p.y() - r.c.y()) < r.axes.x() + margin) return true;
+  }
+  return false;
+}
+
+// Segments the scene with cfg on a fresh map, then calls visit(i, p, ground) for every point with
+// a truth (p in the map frame, ground: labelled ground).
+template <typename Visit>
+void segment_and_visit(Scene& sc, const SegmenterConfig& cfg, Visit visit) {
+  PriorMap map(sc.meta, sc.store, all_tiles());
+  Segmenter seg(cfg, sc.rig, &map);
+  (void)seg.segment(sc.frame.view(), sc.nav(sc.true_vehicle), sc.labels);
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+    if (sc.truth[i] == 0) continue;
+    const Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+    visit(i, p, label_class(sc.labels[i]) == LabelClass::kGround);
+  }
+}
+
+// Half-buried rocks on the road (ellipsoids, a third of their height below ground, so their
+// lower half overhangs the road) and dust floating over it near the truck. A rock's lowest
+// centimetres lie within the threshold of the ground; they are on a steep face, with the rock's
+// clearly non-ground points just above them. The road under a rock's bulge has rock above it
+// too, but lies on the surface; the road under a dust grain has nothing between it and the grain.
+TEST(Segmenter, ObstacleFeetAreNonGroundButTheRoadUnderOverhangsAndDustIsNot) {
+  Scene sc;
+  const std::vector<Rock> rocks = add_rocks(sc, 0.01);
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  // Dust: some road points 6-14 m ahead lifted 0.25 m (ignored by the score).
+  std::vector<Eigen::Vector3d> dust;
+  std::size_t nth = 0;
+  for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+    if (sc.truth[i] != 1 || sc.frame.valid()[i] == 0) continue;
+    Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+    if (p.x() < 30.0 || p.x() > 38.0 || std::abs(p.y()) > 5.0 || ++nth % 29 != 0) continue;
+    p.z() += 0.25;
+    dust.push_back(p);
+    const Eigen::Vector3d l = map_from_lidar.inverse() * p;
+    sc.frame.x()[i] = float(l.x());
+    sc.frame.y()[i] = float(l.y());
+    sc.frame.z()[i] = float(l.z());
+    sc.truth[i] = 0;
+  }
+  ASSERT_GT(dust.size(), 50U);
+  struct Tally {
+    std::size_t rock = 0, rock_ground = 0;        // rock points; labelled ground
+    std::size_t near_rock_road_missed = 0;        // road within 0.6 m of a rock, labelled non-ground
+    std::size_t under_dust = 0, under_dust_missed = 0;  // road within 0.15 m of a dust point
+    std::size_t road_missed = 0;
+  };
+  auto run = [&](float foot_radius, float foot_dz0, float foot_k = BackgroundConfig{}.foot_k) {
+    SegmenterConfig cfg;
+    cfg.background.foot_radius = foot_radius;
+    cfg.background.foot_dz0 = foot_dz0;
+    cfg.background.foot_k = foot_k;
+    Tally t;
+    segment_and_visit(sc, cfg, [&](std::size_t i, const Eigen::Vector3d& p, bool ground) {
+      const bool near_rock = on_rock(rocks, p, 0.6);
+      if (sc.truth[i] == 2 && on_rock(rocks, p, 0.05)) {
+        ++t.rock;
+        if (ground) ++t.rock_ground;
+      }
+      if (sc.truth[i] != 1) return;
+      if (!ground) ++t.road_missed;
+      if (near_rock && !ground) ++t.near_rock_road_missed;
+      for (const Eigen::Vector3d& d : dust) {
+        if (std::hypot(p.x() - d.x(), p.y() - d.y()) < 0.15) {
+          ++t.under_dust;
+          if (!ground) ++t.under_dust_missed;
+          break;
+        }
+      }
+    });
+    return t;
+  };
+  const BackgroundConfig defaults;
+  const Tally off = run(0.0F, defaults.foot_dz0);
+  const Tally on = run(defaults.foot_radius, defaults.foot_dz0);
+  // Obstacle points anywhere up to foot_max_dz above, not only the face's next line: dust counts.
+  const Tally any_height = run(defaults.foot_radius, defaults.foot_max_dz);
+  // Every ground point a candidate, however close to the surface: the road under the bulges too.
+  const Tally any_point = run(defaults.foot_radius, defaults.foot_dz0, -1e9F);
+  ASSERT_GT(off.rock, 500U);
+  ASSERT_GT(off.under_dust, 1000U);
+  // Without the rule, a share of the rocks' lowest points read as ground.
+  EXPECT_GT(off.rock_ground, 25U) << "the scene must show the problem";
+  EXPECT_GT(any_height.under_dust_missed, off.under_dust_missed + 20) << "the dust must be a trap";
+  EXPECT_GT(any_point.near_rock_road_missed, off.near_rock_road_missed + 20) << "the bulges must be a trap";
+  EXPECT_LE(double(on.rock_ground), 0.5 * double(off.rock_ground))
+      << "rock points labelled ground: " << off.rock_ground << " without, " << on.rock_ground << " with";
+  // The road around the rocks (under their bulge included) and under the dust stays ground.
+  EXPECT_LE(on.near_rock_road_missed, off.near_rock_road_missed + (off.rock_ground - on.rock_ground) / 5)
+      << off.near_rock_road_missed << " -> " << on.near_rock_road_missed;
+  EXPECT_LE(on.under_dust_missed, off.under_dust_missed + 2) << "of " << on.under_dust << " under dust";
+  EXPECT_LE(on.road_missed, off.road_missed + (off.rock_ground - on.rock_ground) / 5);
+  std::printf("rock points %zu, ground %zu -> %zu; road near rocks missed %zu -> %zu; under dust %zu, missed %zu -> %zu"
+              " (%zu with any height); road near rocks missed %zu with any point\n",
+              on.rock, off.rock_ground, on.rock_ground, off.near_rock_road_missed, on.near_rock_road_missed,
+              on.under_dust, off.under_dust_missed, on.under_dust_missed, any_height.under_dust_missed,
+              any_point.near_rock_road_missed);
+}
+
+// Obstacle completion lowers the threshold next to an obstacle's body. Noisy road points just
+// over the threshold are not a body: with them counted, the road around each of them loses its
+// upper noise tail (on a real drive: around every misaligned patch and dust grain too).
+TEST(Segmenter, ObstacleCompletionIsTriggeredByAnObstaclesBodyNotByTheRoadsNoiseTail) {
+  Scene sc;
+  const std::vector<Rock> rocks = add_rocks(sc, 0.03);
+  struct Tally {
+    std::size_t rock = 0, rock_ground = 0, road = 0, road_missed = 0;
+  };
+  auto run = [&](float obstacle_k, float obstacle_margin) {
+    SegmenterConfig cfg;
+    cfg.background.obstacle_k = obstacle_k;
+    cfg.background.obstacle_margin = obstacle_margin;
+    cfg.background.foot_radius = 0.0F;  // completion alone
+    Tally t;
+    segment_and_visit(sc, cfg, [&](std::size_t i, const Eigen::Vector3d& p, bool ground) {
+      if (sc.truth[i] == 2 && on_rock(rocks, p, 0.05)) {
+        ++t.rock;
+        if (ground) ++t.rock_ground;
+      }
+      if (sc.truth[i] == 1 && !on_rock(rocks, p, 1.0)) {
+        ++t.road;
+        if (!ground) ++t.road_missed;
+      }
+    });
+    return t;
+  };
+  const BackgroundConfig defaults;
+  const Tally none = run(0.0F, defaults.obstacle_margin);
+  const Tally any_point = run(defaults.obstacle_k, 0.0F);
+  const Tally body = run(defaults.obstacle_k, defaults.obstacle_margin);
+  ASSERT_GT(none.road, 30000U);
+  ASSERT_GT(none.rock, 500U);
+  // Completion labels more of the rocks, triggered by their bodies either way.
+  EXPECT_LT(body.rock_ground + 10, none.rock_ground) << none.rock_ground << " -> " << body.rock_ground;
+  EXPECT_LE(body.rock_ground, any_point.rock_ground + 5);
+  // Away from the rocks, the road's noise tail triggers it only when any point counts.
+  EXPECT_GT(any_point.road_missed, none.road_missed + 30) << "the noise must be a trap";
+  EXPECT_LE(body.road_missed, none.road_missed + 5)
+      << "road missed: " << none.road_missed << " without completion, " << any_point.road_missed
+      << " with any point, " << body.road_missed << " with bodies only";
+  std::printf("rock ground: none %zu, any point %zu, bodies %zu; road missed: none %zu, any point %zu, bodies %zu\n",
+              none.rock_ground, any_point.rock_ground, body.rock_ground, none.road_missed, any_point.road_missed,
+              body.road_missed);
 }
 
 TEST(Segmenter, InvalidPointsAndNaNsStayInvalid) {

@@ -102,7 +102,7 @@ int run(const RunOptions& o) {
     std::fputs("frame,stamp_utc_us,fallback,registration,reason,tz_m,roll_deg,pitch_deg,tx_m,ty_m,yaw_deg,"
                "samples,inliers,rms_m,scale_m,iterations1,iterations2,stage2_cells,cost_before,cost_after,"
                "roi_cells,roi_leaked,valid,ground,nonground,unclassified,in_roi,uncovered,fallback_points,"
-               "extrapolated,cells_updated,t_total_ms,t_deskew_ms,t_roi_ms,t_registration_ms,t_background_ms,"
+               "extrapolated,cells_updated,completed,t_total_ms,t_deskew_ms,t_roi_ms,t_registration_ms,t_background_ms,"
                "t_fallback_ms\n",
                report);
   }
@@ -134,14 +134,14 @@ int run(const RunOptions& o) {
       auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
       std::fprintf(report,
                    "%llu,%lld,%s,%s,\"%s\",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%u,%u,%.4f,%.4f,%d,%d,%u,%.5f,%.5f,"
-                   "%u,%d,%u,%u,%u,%u,%u,%u,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
+                   "%u,%d,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
                    static_cast<unsigned long long>(row.frame), static_cast<long long>(row.stamp_utc_us),
                    core::to_string(r.fallback), core::to_string(g.status), g.reason, double{g.tz},
                    double{g.roll_deg}, double{g.pitch_deg}, double{g.tx}, double{g.ty}, double{g.yaw_deg},
                    g.samples, g.inliers, double{g.rms}, double{g.scale}, g.iterations1, g.iterations2, g.cells,
                    double{g.cost_before}, double{g.cost_after}, r.roi.region_cells, r.roi.leaked ? 1 : 0, r.valid,
                    r.ground, r.nonground, r.unclassified, r.in_roi, r.uncovered, r.fallback_points,
-                   r.extrapolated, r.cells_updated, ms(r.times.total), ms(r.times.deskew), ms(r.times.roi),
+                   r.extrapolated, r.cells_updated, r.completed, ms(r.times.total), ms(r.times.deskew), ms(r.times.roi),
                    ms(r.times.registration), ms(r.times.background), ms(r.times.fallback));
     }
     polygon.clear();

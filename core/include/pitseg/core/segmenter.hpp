@@ -35,9 +35,27 @@ struct BackgroundConfig {
   bool frozen = false;           ///< true: the map is never updated online
   float max_variance = 0.0016F;  ///< cap on an adapted cell variance, m² (σ 4 cm)
   /// Obstacle completion: a ground-labelled point more than this many σ_eff above the surface
-  /// becomes non-ground when its cell or a neighbour holds a clearly non-ground point this frame
-  /// (the low part of a rock or a wheel sits next to its high part). 0 disables it.
+  /// becomes non-ground when its cell or a neighbour holds an obstacle's body this frame: a point
+  /// more than obstacle_margin above the threshold (the low part of a rock or a wheel sits next to
+  /// its high part). Points just over the threshold do not count: they are as often the road's
+  /// own noise tail, a patch left misaligned by registration, or dust. 0 disables it.
   float obstacle_k = 2.0F;
+  float obstacle_margin = 0.1F;  ///< m
+  /// Obstacle feet: a ground-labelled point more than foot_k·σ_eff above the surface becomes
+  /// non-ground when a clearly non-ground point lies above it within foot_radius horizontally, at
+  /// least foot_slope times its horizontal offset higher and at most foot_max_dz: the point is on
+  /// a steep face (a rock's or a cone's lowest centimetres, a wheel's foot). The road under an
+  /// overhang (a rock's bulge, a tyre) has obstacle points above it too but lies on the surface,
+  /// hence foot_k. foot_radius 0 disables it.
+  float foot_k = 1.0F;
+  float foot_radius = 0.15F;     ///< m (at most half a map cell); the footprint plus range noise
+  float foot_slope = 1.0F;       ///< rise over run, 1 = 45°: steeper than a berm's dumped face
+  /// How far above the point the obstacle point may be: foot_dz0 + its range × tan(foot_step_deg)
+  /// (two of the M1's 0.2° lines), at most foot_max_dz. A face is hit line after line; a point
+  /// farther up is not the face's next one (dust over the road, a body over a tyre).
+  float foot_dz0 = 0.05F;        ///< m
+  float foot_step_deg = 0.4F;
+  float foot_max_dz = 0.5F;      ///< m
 };
 
 /// Why a frame (or part of it) was labelled by the fallback.
@@ -126,6 +144,7 @@ struct FrameReport {
   std::uint32_t fallback_points = 0;  ///< points labelled by the fallback (0x40)
   std::uint32_t extrapolated = 0;   ///< points off the map labelled against extrapolated ground
   std::uint32_t cells_updated = 0;  ///< cells whose Gaussian the online update moved
+  std::uint32_t completed = 0;      ///< ground-threshold points made non-ground as part of an obstacle (completion, feet)
   StageTimes times;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< map ← vehicle at the reference time (registered)
 };

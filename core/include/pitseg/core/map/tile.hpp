@@ -48,7 +48,12 @@ struct RuntimeCell {
   std::uint32_t obstacle_stamp = 0;  ///< frame number in which a clearly non-ground point fell in it
   std::uint8_t cell_class = 0;
   std::uint8_t flags = 0;
-  std::uint8_t pad[6] = {};
+  /// 1: in frame obstacle_stamp a point well above the threshold (an obstacle's body) fell in it.
+  std::uint8_t obstacle_strong = 0;
+  std::uint8_t pad = 0;
+  /// Frame-local: 1 + the index of the last ground-labelled point in the cell (0: none), the head
+  /// of the segmenter's per-cell list; the segmenter sets it back to 0 before the frame ends.
+  std::uint32_t ground_head = 0;
 };
 static_assert(sizeof(RuntimeCell) == 32);
 

@@ -59,6 +59,8 @@ core:                                   # the 10 Hz core loop
     background_k: 3.0                   # non-ground beyond k sigma of the cell's ground height
     frozen: false                       # never update the map's Gaussians online
     update_rate: 0.01                   # online update rate p per cell and frame (paper eq. 11)
+    obstacle_margin_m: 0.1              # obstacle completion: only points this far above the threshold mark an obstacle, m
+    obstacle_foot_radius_m: 0.15        # obstacle feet: a ground point this close under a steep obstacle point is non-ground, m (0: off)
     roi_offset_m: 0.0                   # grow (+) or shrink (-) the ROI, m
     roi_ahead_m: 50.0                   # ROI window ahead of the vehicle, m
     roi_behind_m: 10.0                  # ROI window behind the vehicle, m

@@ -58,12 +58,22 @@ TEST(DaemonConfig, SegmenterDefaultsAreTheCores) {
   EXPECT_EQ(a.background.k, b.background.k);
   EXPECT_EQ(a.background.frozen, b.background.frozen);
   EXPECT_EQ(a.background.update_rate, b.background.update_rate);
+  EXPECT_EQ(a.background.obstacle_margin, b.background.obstacle_margin);
+  EXPECT_EQ(a.background.foot_radius, b.background.foot_radius);
   EXPECT_EQ(a.roi.offset, b.roi.offset);
   EXPECT_EQ(a.roi.ahead, b.roi.ahead);
   EXPECT_EQ(a.roi.behind, b.roi.behind);
   EXPECT_EQ(a.roi.side, b.roi.side);
   EXPECT_EQ(a.roi.close_radius, b.roi.close_radius);
   EXPECT_EQ(a.roi.registration_shrink, b.roi.registration_shrink);
+}
+
+TEST(DaemonConfig, ObstacleRulesReachTheCore) {
+  const LoadedConfig c = parse_daemon_config(
+      "core:\n  segmenter:\n    obstacle_margin_m: 0.2\n    obstacle_foot_radius_m: 0\n", "t.yaml");
+  const core::SegmenterConfig s = to_segmenter_config(c.config.core.segmenter);
+  EXPECT_EQ(s.background.obstacle_margin, 0.2F);
+  EXPECT_EQ(s.background.foot_radius, 0.0F);  // the feet off
 }
 
 TEST(DaemonConfig, RoiWindowAndClosingReachTheCore) {

@@ -379,6 +379,12 @@ const std::vector<Field>& fields() {
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.frozen; }));
     v.push_back(real_field<float>("core.segmenter.update_rate", "online update rate p per cell and frame (paper eq. 11)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.update_rate; }, 0.0, 1.0));
+    v.push_back(real_field<float>("core.segmenter.obstacle_margin_m",
+                                  "obstacle completion: only points this far above the threshold mark an obstacle, m",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.obstacle_margin_m; }, 0.0, 2.0));
+    v.push_back(real_field<float>("core.segmenter.obstacle_foot_radius_m",
+                                  "obstacle feet: a ground point this close under a steep obstacle point is non-ground, m (0: off)",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.obstacle_foot_radius_m; }, 0.0, 0.5));
     v.push_back(real_field<float>("core.segmenter.roi_offset_m", "grow (+) or shrink (-) the ROI, m",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_offset_m; }, -20.0, 20.0));
     v.push_back(real_field<float>("core.segmenter.roi_ahead_m", "ROI window ahead of the vehicle, m",
@@ -686,6 +692,8 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.background.k = s.background_k;
   c.background.frozen = s.frozen;
   c.background.update_rate = s.update_rate;
+  c.background.obstacle_margin = s.obstacle_margin_m;
+  c.background.foot_radius = s.obstacle_foot_radius_m;
   c.roi.offset = s.roi_offset_m;
   c.roi.ahead = s.roi_ahead_m;
   c.roi.behind = s.roi_behind_m;

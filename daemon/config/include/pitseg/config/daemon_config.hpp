@@ -79,6 +79,8 @@ struct SegmenterSettings {
   float background_k = core::SegmenterConfig{}.background.k;
   bool frozen = core::SegmenterConfig{}.background.frozen;
   float update_rate = core::SegmenterConfig{}.background.update_rate;
+  float obstacle_margin_m = core::SegmenterConfig{}.background.obstacle_margin;
+  float obstacle_foot_radius_m = core::SegmenterConfig{}.background.foot_radius;
   float roi_offset_m = core::SegmenterConfig{}.roi.offset;
   float roi_ahead_m = core::SegmenterConfig{}.roi.ahead;
   float roi_behind_m = core::SegmenterConfig{}.roi.behind;

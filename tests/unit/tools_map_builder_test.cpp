@@ -193,6 +193,31 @@ TEST(MapBuilder, ThickGroundLayerIsGroundNotMixed) {
 // width test and for a 3x3 plane (its neighbours are the faces), it is ground: its own points lie
 // level, terrain rises on one side and falls away on the other. The berm's crest, as narrow and
 // as level, has lower terrain on both sides: not ground. The strip is no road edge.
+// A drain 0.6 m deep, one cell wide, in the road: the cells around it fail the flatness test
+// (their 3x3 neighbourhood holds its bottom, a step over max_step), though their own points lie on
+// the road. Enclosed by ground, they are ground measured from their own points, not holes with an
+// interpolated plane; the drain itself stays a hole below the ground.
+TEST(MapBuilder, CellsBesideADeepDrainAreGroundAndTheDrainIsNot) {
+  Pts pts;
+  surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float y) {
+    const bool drain = x >= 20.0F && x < 20.5F && y >= 0.0F && y < 0.5F;
+    return drain ? -0.6F : 0.02F * x;
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double dx : {-0.5, 0.0, 0.5}) {
+    for (const double dy : {-0.5, 0.0, 0.5}) {
+      const CellInfo c = cell(b, 20.25 + dx, 0.25 + dy);
+      if (dx == 0.0 && dy == 0.0) {
+        EXPECT_NE(c.cls, core::CellClass::kGround) << "the drain";
+        continue;
+      }
+      EXPECT_EQ(c.cls, core::CellClass::kGround) << "beside the drain, dx " << dx << " dy " << dy;
+      EXPECT_EQ(c.flags & core::kCellInterpolated, 0) << "dx " << dx << " dy " << dy;
+    }
+  }
+  EXPECT_EQ(b->stats().cells_refilled, 8U);
+}
+
 TEST(MapBuilder, LedgeBetweenAFaceAndABermIsGroundButACrestIsNot) {
   Pts pts;
   surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float) {

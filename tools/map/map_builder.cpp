@@ -62,6 +62,9 @@ struct Cell {
   bool slope_measured = false;  // the 3x3 plane had enough cells (else the slope is taken as 0)
   bool level_top = false;  // the cell's own points lie on a gentle plane (a ledge too narrow for the 3x3)
   bool ledge = false;      // ground of a ledge (ledges()): no road edge, no way onto it from the road
+  // The ground's lowest height in the cell, the reference of the ground band: zlow, or for an
+  // enclosed cell taken as ground in fill_holes() the bottom of the band about the ground there.
+  float zref = std::numeric_limits<float>::quiet_NaN();
   bool trajectory = false;
   int region = -1;
   bool ground_region = false;
@@ -126,6 +129,7 @@ struct MapBuilder::Impl {
   void ledges();
   void label_points();
   void cell_layers();
+  void layer(Cell& cl);
   void boundaries();
   void fill_holes();
   void make_tiles();
@@ -270,6 +274,7 @@ void MapBuilder::Impl::make_cells() {
       zh = std::max(zh, points[i].z);
     }
     cl.zlow = zl;
+    cl.zref = zl;
     cl.zhigh = zh;
   }
 }
@@ -473,78 +478,83 @@ void MapBuilder::Impl::label_points() {
 }
 
 void MapBuilder::Impl::cell_layers() {
+  for (Cell& cl : cells) layer(cl);
+}
+
+void MapBuilder::Impl::layer(Cell& cl) {
   const double c = config.cell;
-  for (Cell& cl : cells) {
-    const double cx = (static_cast<double>(cl.gx) + 0.5) * c, cy = (static_cast<double>(cl.gy) + 0.5) * c;
-    Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
-    double zs = 0;
-    int ng = 0, nn = 0;
+  const double cx = (static_cast<double>(cl.gx) + 0.5) * c, cy = (static_cast<double>(cl.gy) + 0.5) * c;
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  double zs = 0;
+  int ng = 0, nn = 0, nn_above = 0;
+  for (std::uint32_t i : cl.pts) {
+    const Point& p = points[i];
+    if (p.label == kGround) {
+      const Eigen::Vector3d row(1.0, p.x - cx, p.y - cy);
+      a += row * row.transpose();
+      b += row * double{p.z};
+      zs += p.z;
+      ++ng;
+    } else {
+      ++nn;
+      nn_above += p.z > cl.zref ? 1 : 0;  // below the ground band: not structure on the ground
+    }
+  }
+  cl.ground_count = static_cast<std::uint16_t>(std::min(ng, 65535));
+  cl.gz = std::numeric_limits<float>::quiet_NaN();
+  if (ng > 0) {
+    Eigen::Vector3d plane(zs / ng, cl.gxs, cl.gys);  // fallback: mean height, surface slope
+    if (ng >= 5 && std::abs(a.determinant()) > 1e-8) {
+      const Eigen::Vector3d fit = a.ldlt().solve(b);
+      if (std::hypot(fit[1], fit[2]) < 1.0) plane = fit;
+    }
+    double ss = 0;
     for (std::uint32_t i : cl.pts) {
       const Point& p = points[i];
-      if (p.label == kGround) {
-        const Eigen::Vector3d row(1.0, p.x - cx, p.y - cy);
-        a += row * row.transpose();
-        b += row * double{p.z};
-        zs += p.z;
-        ++ng;
-      } else {
-        ++nn;
-      }
+      if (p.label != kGround) continue;
+      const double d = p.z - (plane[0] + plane[1] * (p.x - cx) + plane[2] * (p.y - cy));
+      ss += d * d;
     }
-    cl.ground_count = static_cast<std::uint16_t>(std::min(ng, 65535));
-    if (ng > 0) {
-      Eigen::Vector3d plane(zs / ng, cl.gxs, cl.gys);  // fallback: mean height, surface slope
-      if (ng >= 5 && std::abs(a.determinant()) > 1e-8) {
-        const Eigen::Vector3d fit = a.ldlt().solve(b);
-        if (std::hypot(fit[1], fit[2]) < 1.0) plane = fit;
-      }
-      double ss = 0;
-      for (std::uint32_t i : cl.pts) {
-        const Point& p = points[i];
-        if (p.label != kGround) continue;
-        const double d = p.z - (plane[0] + plane[1] * (p.x - cx) + plane[2] * (p.y - cy));
-        ss += d * d;
-      }
-      cl.gz = static_cast<float>(plane[0]);
-      cl.ggx = static_cast<float>(plane[1]);
-      cl.ggy = static_cast<float>(plane[2]);
-      cl.gvar = static_cast<float>(std::max(ss / ng, 1e-4));
+    cl.gz = static_cast<float>(plane[0]);
+    cl.ggx = static_cast<float>(plane[1]);
+    cl.ggy = static_cast<float>(plane[2]);
+    cl.gvar = static_cast<float>(std::max(ss / ng, 1e-4));
+  }
+  if (nn >= 3) {
+    std::vector<float> hz;
+    hz.reserve(static_cast<std::size_t>(nn));
+    for (std::uint32_t i : cl.pts) {
+      if (points[i].label != kGround) hz.push_back(points[i].z);
     }
-    if (nn >= 3) {
-      std::vector<float> hz;
-      hz.reserve(static_cast<std::size_t>(nn));
-      for (std::uint32_t i : cl.pts) {
-        if (points[i].label != kGround) hz.push_back(points[i].z);
-      }
-      auto q = hz.begin() + static_cast<std::ptrdiff_t>(hz.size() * 3 / 4);
-      std::nth_element(hz.begin(), q, hz.end());
-      cl.zstruct = *q;
-    }
-    // A few stray non-ground points (dust, a bird, multipath) do not make a road cell mixed.
-    bool structure = nn >= 3 && 5 * nn >= ng + nn;
-    // Nor does the upper tail of the ground layer itself: far out, attitude and angular errors
-    // thicken the layer past the band, and its top is labelled non-ground. Non-ground points are
-    // structure on the ground (a berm toe, an object, an overhang) when they stand a road edge's
-    // rise above the ground, or when the structure goes on beside the cell (a neighbour that is
-    // not ground); a tail that does neither lies on ground all around.
-    if (structure && ng > 0 && !(cl.zstruct > cl.gz + config.boundary_rise)) {
-      bool beside = false;
-      for (int dy = -1; dy <= 1 && !beside; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
-          if (nb != nullptr && nb != &cl && !nb->ground_region) {
-            beside = true;
-            break;
-          }
+    auto q = hz.begin() + static_cast<std::ptrdiff_t>(hz.size() * 3 / 4);
+    std::nth_element(hz.begin(), q, hz.end());
+    cl.zstruct = *q;
+  }
+  // A few stray non-ground points (dust, a bird, multipath) do not make a road cell mixed; nor do
+  // points below the ground band (a hole's wall): mixed is ground with structure above it.
+  bool structure = nn_above >= 3 && 5 * nn_above >= ng + nn_above;
+  // Nor does the upper tail of the ground layer itself: far out, attitude and angular errors
+  // thicken the layer past the band, and its top is labelled non-ground. Non-ground points are
+  // structure on the ground (a berm toe, an object, an overhang) when they stand a road edge's
+  // rise above the ground, or when the structure goes on beside the cell (a neighbour that is
+  // not ground); a tail that does neither lies on ground all around.
+  if (structure && ng > 0 && !(cl.zstruct > cl.gz + config.boundary_rise)) {
+    bool beside = false;
+    for (int dy = -1; dy <= 1 && !beside; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+        if (nb != nullptr && nb != &cl && !nb->ground_region) {
+          beside = true;
+          break;
         }
       }
-      structure = beside;
     }
-    cl.cls = static_cast<std::uint8_t>(ng > 0 && structure ? core::CellClass::kMixed
-                                       : ng > 0            ? core::CellClass::kGround
-                                                           : core::CellClass::kNonGround);
+    structure = beside;
   }
+  cl.cls = static_cast<std::uint8_t>(ng > 0 && structure ? core::CellClass::kMixed
+                                     : ng > 0            ? core::CellClass::kGround
+                                                         : core::CellClass::kNonGround);
 }
 
 void MapBuilder::Impl::boundaries() {
@@ -670,6 +680,26 @@ void MapBuilder::Impl::fill_holes() {
     fills.push_back({gx, gy, z, static_cast<float>(gxsum / wsum), static_cast<float>(gysum / wsum)});
   }
   for (const Fill& fl : fills) {
+    // An enclosed cell whose own top lies at the ground's level (a patch the flatness tests
+    // missed: a few points, a slope measured across a face beside it) is ground itself; points
+    // standing above that level (a rock, a parked machine) keep it a hole to interpolate.
+    if (Cell* own = cell_at(fl.gx, fl.gy); own != nullptr && !own->pts.empty()) {
+      const float band = config.ground_band + config.cell * std::hypot(fl.gxs, fl.gys);
+      if (own->zhigh <= fl.z + band && own->zhigh >= fl.z - band) {
+        own->ground_region = true;
+        own->zref = fl.z - band;  // the band spans the interpolated surface ± band
+        own->gxs = fl.gxs;
+        own->gys = fl.gys;
+        for (std::uint32_t i : own->pts) {
+          points[i].label = points[i].z >= fl.z - band && points[i].z <= fl.z + band ? kGround : kNonGround;
+        }
+        layer(*own);
+        if (own->ground_count > 0) {
+          ++stats.cells_refilled;
+          continue;
+        }
+      }
+    }
     auto [it, added] = cell_index.try_emplace(cell_key(fl.gx, fl.gy), static_cast<std::uint32_t>(cells.size()));
     if (added) {
       cells.emplace_back();

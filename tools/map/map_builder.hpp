@@ -49,6 +49,7 @@ struct BuildStats {
   std::uint64_t cells_ground = 0, cells_nonground = 0, cells_mixed = 0, cells_interpolated = 0;
   std::uint64_t cells_boundary = 0, boundary_points = 0, tiles = 0;
   std::uint64_t ledges = 0;  ///< narrow level strips between a rise and a fall taken as ground
+  std::uint64_t cells_refilled = 0;  ///< enclosed cells whose own top lies at the ground's level
   std::uint64_t packets_without_pose = 0, frames_without_pose = 0;
 };
 

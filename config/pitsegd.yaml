@@ -54,6 +54,7 @@ core:                                   # the 10 Hz core loop
     use_fallback: true                  # map-free fallback where the map cannot be used (else: unclassified)
     min_fix: rtk-float                  # worse nav falls back: none | dead-reckoning | single | dgps | rtk-float | rtk-fixed
     min_coverage: 0.25                  # fraction of valid points on mapped cells needed
+    fallback_min_uncovered: 0.05        # partly off the map: the fallback labels the off-map points from this share of the valid points
     fallback_reach_quantile: 0.99       # partly off the map: the fallback reaches this share of the off-map points (1: all)
     fallback_min_unlabelled: 0.0        # off-map points extrapolation leaves unclassified: the fallback labels them from this share of the valid points (0: never)
     background_k: 3.0                   # non-ground beyond k sigma of the cell's ground height

@@ -53,6 +53,7 @@ TEST(DaemonConfig, SegmenterDefaultsAreTheCores) {
   EXPECT_EQ(a.use_fallback, b.use_fallback);
   EXPECT_EQ(a.min_fix, b.min_fix);
   EXPECT_EQ(a.min_coverage, b.min_coverage);
+  EXPECT_EQ(a.fallback_min_uncovered, b.fallback_min_uncovered);
   EXPECT_EQ(a.fallback_reach_quantile, b.fallback_reach_quantile);
   EXPECT_EQ(a.fallback_min_unlabelled, b.fallback_min_unlabelled);
   EXPECT_EQ(a.background.k, b.background.k);
@@ -74,6 +75,16 @@ TEST(DaemonConfig, ObstacleRulesReachTheCore) {
   const core::SegmenterConfig s = to_segmenter_config(c.config.core.segmenter);
   EXPECT_EQ(s.background.obstacle_margin, 0.2F);
   EXPECT_EQ(s.background.foot_radius, 0.0F);  // the feet off
+}
+
+TEST(DaemonConfig, FallbackSharesReachTheCore) {
+  const LoadedConfig c = parse_daemon_config(
+      "core:\n  segmenter:\n    fallback_min_uncovered: 0.3\n    fallback_min_unlabelled: 0.02\n", "t.yaml");
+  const core::SegmenterConfig s = to_segmenter_config(c.config.core.segmenter);
+  EXPECT_EQ(s.fallback_min_uncovered, 0.3F);
+  EXPECT_EQ(s.fallback_min_unlabelled, 0.02F);
+  EXPECT_THROW((void)parse_daemon_config("core:\n  segmenter:\n    fallback_min_uncovered: 2\n", "t.yaml"),
+               std::exception);
 }
 
 TEST(DaemonConfig, RoiWindowAndClosingReachTheCore) {

@@ -367,6 +367,9 @@ const std::vector<Field>& fields() {
                                {"dgps", F::kDgps}, {"rtk-float", F::kRtkFloat}, {"rtk-fixed", F::kRtkFixed}}));
     v.push_back(real_field<float>("core.segmenter.min_coverage", "fraction of valid points on mapped cells needed",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.min_coverage; }, 0.0, 1.0));
+    v.push_back(real_field<float>("core.segmenter.fallback_min_uncovered",
+                                  "partly off the map: the fallback labels the off-map points from this share of the valid points",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.fallback_min_uncovered; }, 0.0, 1.0));
     v.push_back(real_field<float>("core.segmenter.fallback_reach_quantile",
                                   "partly off the map: the fallback reaches this share of the off-map points (1: all)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.fallback_reach_quantile; }, 0.0, 1.0));
@@ -687,6 +690,7 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.use_fallback = s.use_fallback;
   c.min_fix = s.min_fix;
   c.min_coverage = s.min_coverage;
+  c.fallback_min_uncovered = s.fallback_min_uncovered;
   c.fallback_reach_quantile = s.fallback_reach_quantile;
   c.fallback_min_unlabelled = s.fallback_min_unlabelled;
   c.background.k = s.background_k;

@@ -80,8 +80,12 @@ struct SegmenterConfig {
   std::int64_t reference_offset_us = 50'000;  ///< deskew reference = frame stamp + this
   float registration_radius_no_roi = 50.0F;   ///< without ROI: ground samples within this, m
   /// In a map-labelled frame, points on unmapped cells are labelled by the fallback when they are
-  /// at least this fraction of the valid points (else they stay unclassified, 3: the fallback
-  /// costs a whole frame's work, not worth it for a few far points off the survey).
+  /// at least this fraction of the valid points; fewer are extrapolated from the map's edge (below)
+  /// or stay unclassified (3). The fallback costs most of a whole frame's work (2-3 ms). Lower
+  /// (0.02) labels more of a road running on past the survey's reach, which extrapolation covers
+  /// only its first 14 m of, but more frames pay for it: on the four scenarios in-road R_TP +0.02
+  /// to +0.06 point, R_FP +0.00 to +0.03 point; on the daemon's 120 s bench R_TP 99.91 -> 99.98 %
+  /// and latency p99 9.96 / 9.73 -> 12.73 / 10.64 ms, over the 10 ms budget (docs/daemon.md).
   float fallback_min_uncovered = 0.05F;
   /// In such a frame the fallback segments out to the ring that holds this fraction of the
   /// points off the map (nearest first; its rings further out would cost most of a whole frame's

@@ -74,6 +74,7 @@ struct SegmenterSettings {
   bool use_fallback = core::SegmenterConfig{}.use_fallback;
   core::NavFix min_fix = core::SegmenterConfig{}.min_fix;
   float min_coverage = core::SegmenterConfig{}.min_coverage;
+  float fallback_min_uncovered = core::SegmenterConfig{}.fallback_min_uncovered;
   float fallback_reach_quantile = core::SegmenterConfig{}.fallback_reach_quantile;
   float fallback_min_unlabelled = core::SegmenterConfig{}.fallback_min_unlabelled;
   float background_k = core::SegmenterConfig{}.background.k;

@@ -229,6 +229,13 @@ TEST_P(DaemonBench, NetworkInputsGiveTheReplayLabels) {
   feed.recording = dir / "rec";
   feed.msop_port = c.lidar.msop_port;
   feed.difop_port = c.lidar.difop_port;
+#if defined(__SANITIZE_THREAD__)
+  // Under ThreadSanitizer every thread runs several times slower: at 10 Hz the core (a fallback
+  // frame) falls behind and, on a 2-core machine running another test beside it, the receive
+  // thread was once starved long enough for the kernel to drop 544 datagrams. Half speed keeps
+  // what this test checks (every datagram arrives, labels as offline) a property of the code.
+  feed.speed = 0.5;
+#endif
   if (bc.can) {
     c.nav.source = config::NavSource::kCannelloni;
     c.nav.cannelloni_bind = "127.0.0.1";
@@ -244,7 +251,7 @@ TEST_P(DaemonBench, NetworkInputsGiveTheReplayLabels) {
   p.start();
   std::this_thread::sleep_for(100ms);
   const bench::FeedResult fed = bench::feed_recording(feed);
-  std::this_thread::sleep_for(500ms);  // the last frame through the core
+  std::this_thread::sleep_for(std::chrono::duration<double>(0.5 / feed.speed));  // the last frame through the core
   p.request_stop();
   p.join();
   consumers->stop();

@@ -447,7 +447,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       // A face is hit line after line: the next point up lies about a line's spacing higher (the
       // range times the lidar's vertical step). A point farther above is something else: dust
       // over the road, a body over the wheels.
-      const float max_dz = std::min(bg.foot_max_dz, bg.foot_dz0 + std::hypot(qx - sx, qy - sy) * foot_per_m);
+      const float max_dz = std::min(foot_max_dz, bg.foot_dz0 + std::hypot(qx - sx, qy - sy) * foot_per_m);
       RuntimeCell* seen[4];
       int nseen = 0;
       for (const float oy : {-r, r}) {

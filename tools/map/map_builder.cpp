@@ -62,9 +62,6 @@ struct Cell {
   bool slope_measured = false;  // the 3x3 plane had enough cells (else the slope is taken as 0)
   bool level_top = false;  // the cell's own points lie on a gentle plane (a ledge too narrow for the 3x3)
   bool ledge = false;      // ground of a ledge (ledges()): no road edge, no way onto it from the road
-  // The ground's lowest height in the cell, the reference of the ground band: zlow, or for an
-  // enclosed cell taken as ground in fill_holes() the bottom of the band about the ground there.
-  float zref = std::numeric_limits<float>::quiet_NaN();
   bool trajectory = false;
   int region = -1;
   bool ground_region = false;
@@ -129,7 +126,7 @@ struct MapBuilder::Impl {
   void ledges();
   void label_points();
   void cell_layers();
-  void layer(Cell& cl);
+  void layer(Cell& cl, float zbase);
   void boundaries();
   void fill_holes();
   void make_tiles();
@@ -274,7 +271,6 @@ void MapBuilder::Impl::make_cells() {
       zh = std::max(zh, points[i].z);
     }
     cl.zlow = zl;
-    cl.zref = zl;
     cl.zhigh = zh;
   }
 }
@@ -478,10 +474,12 @@ void MapBuilder::Impl::label_points() {
 }
 
 void MapBuilder::Impl::cell_layers() {
-  for (Cell& cl : cells) layer(cl);
+  for (Cell& cl : cells) layer(cl, cl.zlow);
 }
 
-void MapBuilder::Impl::layer(Cell& cl) {
+// The cell's ground plane, counts and class from its points' labels; zbase is the bottom of its
+// ground band (its lowest point, or in fill_holes() the interpolated surface less the band).
+void MapBuilder::Impl::layer(Cell& cl, float zbase) {
   const double c = config.cell;
   const double cx = (static_cast<double>(cl.gx) + 0.5) * c, cy = (static_cast<double>(cl.gy) + 0.5) * c;
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
@@ -498,7 +496,7 @@ void MapBuilder::Impl::layer(Cell& cl) {
       ++ng;
     } else {
       ++nn;
-      nn_above += p.z > cl.zref ? 1 : 0;  // below the ground band: not structure on the ground
+      nn_above += p.z > zbase ? 1 : 0;  // below the ground band: not structure on the ground
     }
   }
   cl.ground_count = static_cast<std::uint16_t>(std::min(ng, 65535));
@@ -685,19 +683,14 @@ void MapBuilder::Impl::fill_holes() {
     // standing above that level (a rock, a parked machine) keep it a hole to interpolate.
     if (Cell* own = cell_at(fl.gx, fl.gy); own != nullptr && !own->pts.empty()) {
       const float band = config.ground_band + config.cell * std::hypot(fl.gxs, fl.gys);
-      if (own->zhigh <= fl.z + band && own->zhigh >= fl.z - band) {
+      if (own->zhigh <= fl.z + band && own->zhigh >= fl.z - band) {  // its top is ground: ng > 0
         own->ground_region = true;
-        own->zref = fl.z - band;  // the band spans the interpolated surface ± band
         own->gxs = fl.gxs;
         own->gys = fl.gys;
-        for (std::uint32_t i : own->pts) {
-          points[i].label = points[i].z >= fl.z - band && points[i].z <= fl.z + band ? kGround : kNonGround;
-        }
-        layer(*own);
-        if (own->ground_count > 0) {
-          ++stats.cells_refilled;
-          continue;
-        }
+        for (std::uint32_t i : own->pts) points[i].label = points[i].z >= fl.z - band ? kGround : kNonGround;
+        layer(*own, fl.z - band);
+        ++stats.cells_refilled;
+        continue;
       }
     }
     auto [it, added] = cell_index.try_emplace(cell_key(fl.gx, fl.gy), static_cast<std::uint32_t>(cells.size()));

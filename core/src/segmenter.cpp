@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -26,6 +27,8 @@ const char* to_string(FallbackReason r) noexcept {
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::size_t kMaxBoundary = 40'000;
+// continue_ground()'s azimuth sectors at most (its sectors are 0.05° wide or wider).
+constexpr std::size_t kMaxSectors = 7'201;
 // A sensor-frame coordinate this large (or NaN/Inf) is garbage, not a lidar return (the M1
 // reaches 200 m): such points are invalid, which keeps every later cell index in range.
 constexpr float kMaxPointCoordinate = 10'000.0F;
@@ -70,6 +73,9 @@ struct Segmenter::Impl {
     ground_next.resize(kMaxPointsPerFrame);
     listed_cells.reserve(kMaxPointsPerFrame);
     foot_idx.reserve(kMaxPointsPerFrame);
+    walk.reserve(kMaxPointsPerFrame);
+    walk_open.resize(kMaxPointsPerFrame);
+    sector_open.resize(kMaxSectors);
     boundary.resize(kMaxBoundary);
   }
   std::int64_t now() const noexcept { return clock != nullptr ? clock() : 0; }
@@ -99,6 +105,14 @@ struct Segmenter::Impl {
     float d;     // the point's height above the cell's ground
     float x, y;  // the point, map frame
   };
+  struct WalkPoint {
+    std::uint64_t key;  // azimuth sector, then the range's bits
+    std::uint32_t i;
+    float r;  // horizontal range from the sensor, m
+  };
+  std::vector<WalkPoint> walk;  // continue_ground()'s points in sector and range order
+  std::vector<std::uint8_t> walk_open;  // per point: off the map, unclassified, to be walked
+  std::vector<float> sector_open;       // per sector: the nearest open point's range (inf: none)
   std::vector<PendingUpdate> pending_updates;  // online map updates, applied after the frame's obstacles are known
 
   /// Levels the frame's points for the map-free segmenter: the nav's roll and pitch taken out
@@ -613,6 +627,117 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     }
     complete_obstacles();
   };
+  // The road running on past extrapolation's reach, carried along the live scan: per azimuth
+  // sector, in order of range, the ground points (the map's and extrapolation's) from a little
+  // before the first off-map point left unclassified, and those points (SegmenterConfig's
+  // continue_* fields). Labels only the unclassified ones.
+  auto continue_ground = [&](std::span<const std::uint32_t> idx) {
+    if (!(config_.continue_sector_deg > 0.0F)) return;
+    const float per_rad = 1.0F / (std::max(config_.continue_sector_deg, 0.05F) * static_cast<float>(kDeg));
+    const auto sectors = static_cast<std::size_t>(std::ceil(2.0F * std::numbers::pi_v<float> * per_rad)) + 1;
+    const float memory = std::max(config_.continue_memory, 0.5F);
+    const float lookback = 2.0F * memory + 2.0F;  // ground before the first open point: the line's start
+    auto sector_of = [&](float dx, float dy) {
+      return static_cast<std::size_t>((std::atan2(dy, dx) + std::numbers::pi_v<float>) * per_rad);
+    };
+    // The open points' sectors, and in each the nearest open range.
+    float r_open = std::numeric_limits<float>::infinity();
+    std::fill_n(s.sector_open.begin(), std::min(sectors, s.sector_open.size()), std::numeric_limits<float>::infinity());
+    for (std::uint32_t i : idx) {
+      if (label_class(labels[i]) != LabelClass::kUnclassified) continue;
+      const float dx = s.mx[i] - sx, dy = s.my[i] - sy;
+      const float r = std::sqrt(dx * dx + dy * dy);
+      const std::size_t sec = sector_of(dx, dy);
+      if (sec >= s.sector_open.size()) continue;
+      s.sector_open[sec] = std::min(s.sector_open[sec], r);
+      r_open = std::min(r_open, r);
+      s.walk_open[i] = 1;
+    }
+    if (!std::isfinite(r_open)) return;
+    s.walk.clear();
+    for (std::size_t j = 0; j < n; ++j) {
+      const auto i = static_cast<std::uint32_t>(j);
+      if (s.walk_open[i] == 0 && label_class(labels[i]) != LabelClass::kGround) continue;
+      const float dx = s.mx[i] - sx, dy = s.my[i] - sy;
+      const float r = std::sqrt(dx * dx + dy * dy);
+      if (r < r_open - lookback) continue;
+      const std::size_t sec = sector_of(dx, dy);
+      if (sec >= s.sector_open.size() || r < s.sector_open[sec] - lookback) continue;
+      std::uint32_t rbits = 0;  // r >= 0: its bits order as its value does
+      std::memcpy(&rbits, &r, sizeof rbits);
+      s.walk.push_back({(static_cast<std::uint64_t>(sec) << 32U) | rbits, i, r});
+    }
+    for (std::uint32_t i : idx) s.walk_open[i] = 0;
+    s.low_idx.clear();  // now: the walk's ground points, candidates for obstacle completion
+    std::sort(s.walk.begin(), s.walk.end(), [](const Impl::WalkPoint& a, const Impl::WalkPoint& b) { return a.key < b.key; });
+    const float tol0 = config_.continue_tolerance, tol_per_m = config_.continue_grade_change;
+    const float max_grade = config_.fallback.max_grade;
+    for (std::size_t b = 0; b < s.walk.size();) {
+      const std::uint64_t sector = s.walk[b].key >> 32U;
+      std::size_t e = b;
+      while (e < s.walk.size() && s.walk[e].key >> 32U == sector) ++e;
+      // The surface: a line z(r) fitted to the sector's ground points so far, each weighted by
+      // exp(-(r_now - r_i) / memory) (it follows a grade change), its grade drawn towards the last
+      // estimate by a prior worth a point spread of 1 m (points of one scan line do not set it).
+      // Sums about the sector's first ground point (r00, z00).
+      float r00 = 0.0F, z00 = 0.0F, sw = 0.0F, sr = 0.0F, szs = 0.0F, srr = 0.0F, srz = 0.0F, g = 0.0F;
+      float r_last = 0.0F;  // the last ground point's range
+      bool have = false;
+      for (std::size_t k = b; k < e; ++k) {
+        const std::uint32_t i = s.walk[k].i;
+        const float r = s.walk[k].r, z = s.mz[i];
+        const bool ground = label_class(labels[i]) == LabelClass::kGround;
+        if (!have) {
+          if (!ground) continue;  // nothing to carry yet
+          r00 = r_last = r;
+          z00 = z;
+          sw = 1.0F;
+          have = true;
+          continue;
+        }
+        const float gap = r - r_last;
+        const float tol = tol0 + tol_per_m * gap;
+        if (tol > bg.max_threshold) break;  // the rest of the sector lies farther still
+        const float rm = sr / sw, zm = szs / sw;
+        const float vrr = srr / sw - rm * rm, vrz = srz / sw - rm * zm;
+        g = std::clamp((sw * vrz + g) / (sw * std::max(vrr, 0.0F) + 1.0F), -max_grade, max_grade);
+        const float d = z - z00 - (zm + g * (r - r00 - rm));
+        // Ground within the tolerance above the line; well below it: a drop, not labelled. The
+        // ground points labelled before (the map's, extrapolation's) all carry the line.
+        const bool fits = d >= -2.0F * tol && d <= tol;
+        if (!ground) {
+          if (d < -2.0F * tol) continue;
+          labels[i] = static_cast<std::uint8_t>(
+              static_cast<std::uint8_t>(fits ? LabelClass::kGround : LabelClass::kNonGround) |
+              (labels[i] & kLabelRoiBit));
+          --rep.unclassified;
+          ++(fits ? rep.ground : rep.nonground);
+          ++rep.extrapolated;
+          // Obstacle completion as on the map: a rock's low part fits the surface, but stands
+          // out from it next to the rock's clearly non-ground part.
+          const CellRef own = map_at.cell(s.mx[i], s.my[i]);
+          if (own.loaded()) {
+            if (!fits && d > 0.0F) {
+              mark_obstacle(own.rt(), s.frame_counter, d > tol + bg.obstacle_margin);
+            } else if (fits && d > 0.5F * tol) {
+              s.low_idx.push_back(i);
+            }
+          }
+        }
+        if (!fits && !ground) continue;
+        const float decay = std::exp(-(r - r_last) / memory);
+        const float rq = r - r00, zq = z - z00;
+        sw = sw * decay + 1.0F;
+        sr = sr * decay + rq;
+        szs = szs * decay + zq;
+        srr = srr * decay + rq * rq;
+        srz = srz * decay + rq * zq;
+        r_last = r;
+      }
+      b = e;
+    }
+    complete_obstacles();
+  };
   const bool extrapolation = config_.extrapolate_radius > 0.0F;
   // The map-free segmenter on the points idx (all unclassified so far), out to the ring that
   // holds fallback_reach_quantile of them; those beyond its reach go to s.far_idx.
@@ -649,10 +774,14 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   if (config_.use_fallback && !s.uncovered_idx.empty() &&
       static_cast<float>(s.uncovered_idx.size()) >= config_.fallback_min_uncovered * static_cast<float>(rep.valid)) {
     fallback_on(s.uncovered_idx);
-    if (extrapolation && !s.far_idx.empty()) extrapolate(s.far_idx);
+    if (extrapolation && !s.far_idx.empty()) {
+      extrapolate(s.far_idx);
+      continue_ground(s.far_idx);
+    }
     rep.times.fallback = s.now() - t5;
   } else if (extrapolation && !s.uncovered_idx.empty()) {
     extrapolate(s.uncovered_idx);
+    continue_ground(s.uncovered_idx);
     // Extrapolation trusts the map's surface only so far past its edge: when it leaves a patch
     // worth the work unclassified (the road running on past the survey's reach), the map-free
     // segmenter labels what it can of it.

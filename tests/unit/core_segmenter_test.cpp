@@ -110,6 +110,7 @@ TEST(Segmenter, RoadBeyondTheMapEdgeIsExtrapolatedAlongTheLineOfSight) {
   const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
   SegmenterConfig cfg;
   cfg.fallback_min_uncovered = 2.0F;  // never the fallback: this test is about extrapolation
+  cfg.continue_sector_deg = 0.0F;     // nor the live scan's continuation (its own test below)
   auto run = [&](const SegmenterConfig& c, FrameReport& r) {
     PriorMap map(sc.meta, sc.store, all_tiles());
     Segmenter seg(c, sc.rig, &map);
@@ -310,9 +311,9 @@ TEST(Segmenter, FallbackReasons) {
 struct Rock {
   Eigen::Vector3d c, axes;
 };
-std::vector<Rock> add_rocks(Scene& sc, double noise) {
+std::vector<Rock> add_rocks(Scene& sc, double noise, double shift = 0.0, double box_x = 55.0) {
   std::vector<Rock> rocks;
-  const double xs[] = {30.0, 34.0, 38.0, 42.0, 46.0, 50.0};
+  const double xs[] = {30.0 + shift, 34.0 + shift, 38.0 + shift, 42.0 + shift, 46.0 + shift, 50.0 + shift};
   const double ys[] = {-3.0, 2.5, -1.0, 4.0, -4.5, 1.5};
   for (int k = 0; k < 6; ++k) {
     const Eigen::Vector3d axes(0.5, 0.4, 0.3);
@@ -330,7 +331,7 @@ std::vector<Rock> add_rocks(Scene& sc, double noise) {
     }
     return best;
   };
-  test::make_frame(sc.road, sc.true_vehicle * sc.rig.vehicle_from_lidar, sc.frame, sc.truth, sc.in_road, 55.0,
+  test::make_frame(sc.road, sc.true_vehicle * sc.rig.vehicle_from_lidar, sc.frame, sc.truth, sc.in_road, box_x,
                    noise, 1, hit_rocks);
   return rocks;
 }
@@ -339,6 +340,64 @@ bool on_rock(const std::vector<Rock>& rocks, const Eigen::Vector3d& p, double ma
     if (std::hypot(p.x() - r.c.x(), p.y() - r.c.y()) < r.axes.x() + margin) return true;
   }
   return false;
+}
+
+// The road running on past the map's end, beyond extrapolation's reach (20 m and more past the
+// edge, climbing at the Scene road's 3 % grade), with six rocks and the box out there: the live
+// scan carries the ground on along each azimuth sector. The road becomes ground; nothing 0.3 m
+// or more above it does, on the rocks, the box or the berms' faces.
+TEST(Segmenter, RoadRunningOnPastTheMapIsCarriedAlongTheLiveScan) {
+  constexpr double kEdge = 35.0;
+  Scene sc(20.0, kEdge, 72.0, 2.0);
+  const std::vector<Rock> rocks = add_rocks(sc, 0.01, 26.0, 72.0);  // rocks 56-76 m, box 72 m
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  struct Tally {
+    std::size_t road = 0, road_ground = 0, road_nonground = 0;
+    std::size_t high = 0, high_ground = 0, rock_high = 0;
+  };
+  auto run = [&](const SegmenterConfig& c, FrameReport& r) {
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(c, sc.rig, &map);
+    r = seg.segment(sc.frame.view(), sc.nav(sc.true_vehicle), sc.labels);
+    Tally t;
+    for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+      const Eigen::Vector3d p =
+          map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+      if (sc.truth[i] == 0 || p.x() < kEdge + 20.0) continue;
+      const LabelClass lc = label_class(sc.labels[i]);
+      if (sc.truth[i] == 1 && sc.in_road[i] != 0 && !on_rock(rocks, p, 1.0)) {
+        ++t.road;
+        t.road_ground += lc == LabelClass::kGround ? 1 : 0;
+        t.road_nonground += lc == LabelClass::kNonGround ? 1 : 0;
+      }
+      if (sc.truth[i] == 2 && p.z() - sc.road.road_z(p.x(), p.y()) > 0.3) {
+        ++t.high;
+        t.high_ground += lc == LabelClass::kGround ? 1 : 0;
+        t.rock_high += on_rock(rocks, p, 0.05) ? 1 : 0;
+      }
+    }
+    return t;
+  };
+  SegmenterConfig cfg;
+  cfg.fallback_min_uncovered = 2.0F;  // never the fallback: this test is about the map's edge
+  FrameReport r;
+  const Tally on = run(cfg, r);
+  ASSERT_EQ(r.fallback, FallbackReason::kNone);
+  ASSERT_EQ(r.fallback_points, 0U);
+  ASSERT_GT(on.road, 200U);
+  ASSERT_GT(on.rock_high, 20U);
+  EXPECT_GE(double(on.road_ground), 0.97 * double(on.road)) << on.road_ground << " of " << on.road;
+  EXPECT_LE(double(on.road_nonground), 0.01 * double(on.road)) << on.road_nonground << " of " << on.road;
+  EXPECT_EQ(on.high_ground, 0U) << "of " << on.high << " points 0.3 m+ above the road (" << on.rock_high
+                                << " on the rocks)";
+  // Without it that road stays unclassified (extrapolation trusts the map's surface only so far).
+  SegmenterConfig off = cfg;
+  off.continue_sector_deg = 0.0F;
+  const Tally without = run(off, r);
+  EXPECT_LE(double(without.road_ground), 0.05 * double(without.road)) << without.road_ground << " of " << without.road;
+  std::printf("road 20 m+ past the map's edge: %zu points, ground %zu (non-ground %zu), without it %zu; "
+              "0.3 m+ above the road: %zu points (%zu on rocks), ground %zu\n",
+              on.road, on.road_ground, on.road_nonground, without.road_ground, on.high, on.rock_high, on.high_ground);
 }
 
 // Segments the scene with cfg on a fresh map, then calls visit(i, p, ground) for every point with

@@ -87,6 +87,18 @@ TEST(DaemonConfig, FallbackSharesReachTheCore) {
                std::exception);
 }
 
+TEST(DaemonConfig, LiveContinuationSettingsReachTheCore) {
+  const LoadedConfig c = parse_daemon_config(
+      "core:\n  segmenter:\n    continue_sector_deg: 1.5\n    continue_tolerance_m: 0.2\n", "t.yaml");
+  const core::SegmenterConfig s = to_segmenter_config(c.config.core.segmenter);
+  EXPECT_EQ(s.continue_sector_deg, 1.5F);
+  EXPECT_EQ(s.continue_tolerance, 0.2F);
+  const core::SegmenterConfig d = to_segmenter_config(parse_daemon_config("", "t.yaml").config.core.segmenter);
+  EXPECT_EQ(d.continue_sector_deg, core::SegmenterConfig{}.continue_sector_deg);
+  EXPECT_THROW((void)parse_daemon_config("core:\n  segmenter:\n    continue_sector_deg: 20\n", "t.yaml"),
+               std::exception);
+}
+
 TEST(DaemonConfig, RoiWindowAndClosingReachTheCore) {
   const LoadedConfig c = parse_daemon_config(
       "core:\n  segmenter:\n    roi_ahead_m: 80\n    roi_behind_m: 20\n    roi_side_m: 30\n"

@@ -376,6 +376,12 @@ const std::vector<Field>& fields() {
     v.push_back(real_field<float>("core.segmenter.fallback_min_unlabelled",
                                   "off-map points extrapolation leaves unclassified: the fallback labels them from this share of the valid points (0: never)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.fallback_min_unlabelled; }, 0.0, 1.0));
+    v.push_back(real_field<float>("core.segmenter.continue_sector_deg",
+                                  "off-map points past extrapolation's reach: the live scan carries the ground on per azimuth sector this wide (0: off)",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_sector_deg; }, 0.0, 10.0));
+    v.push_back(real_field<float>("core.segmenter.continue_tolerance_m",
+                                  "that carried ground: a point this high above it (plus 2 cm per m of gap) is still ground",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_tolerance_m; }, 0.01, 1.0));
     v.push_back(real_field<float>("core.segmenter.background_k", "non-ground beyond k sigma of the cell's ground height",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.background_k; }, 0.5, 50.0));
     v.push_back(bool_field("core.segmenter.frozen", "never update the map's Gaussians online",
@@ -693,6 +699,8 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.fallback_min_uncovered = s.fallback_min_uncovered;
   c.fallback_reach_quantile = s.fallback_reach_quantile;
   c.fallback_min_unlabelled = s.fallback_min_unlabelled;
+  c.continue_sector_deg = s.continue_sector_deg;
+  c.continue_tolerance = s.continue_tolerance_m;
   c.background.k = s.background_k;
   c.background.frozen = s.frozen;
   c.background.update_rate = s.update_rate;

@@ -112,6 +112,20 @@ struct SegmenterConfig {
   /// Height error of the continued surface per metre of extrapolation (a road's grade changes,
   /// the slope's estimate is noisy), 1σ; the threshold is capped at max_threshold both ways.
   float extrapolate_grade_sigma = 0.01F;
+  /// Past extrapolation's reach the live scan carries the ground on (the road running on past
+  /// the survey): per azimuth sector of this width seen from the sensor, the points in order of
+  /// range. A line z(range) is fitted to the sector's ground points (the map's and
+  /// extrapolation's, then those accepted here), each weighted by exp(-Δrange / continue_memory)
+  /// so it follows a grade change; an unclassified off-map point within continue_tolerance +
+  /// continue_grade_change × its distance from the last ground point above the line is ground,
+  /// higher non-ground (with obstacle completion, as on the map), more than twice that below it
+  /// (a drop, the far side of a crest) unclassified; where that tolerance passes max_threshold
+  /// (a gap behind an occluder) the sector ends. Labelled points count as extrapolated.
+  /// 0 disables it.
+  float continue_sector_deg = 0.5F;
+  float continue_tolerance = 0.12F;      ///< m: two points' noise and the road's roughness, 3σ
+  float continue_grade_change = 0.02F;   ///< m per m of gap: the grade may change that much
+  float continue_memory = 3.0F;          ///< m of range over which the line forgets a point
   /// Tiles prefetch_map() loads at most per call (between frames; ~1 ms each: two stay well within
   /// the daemon's 20 ms tick tolerance).
   std::size_t map_prefetch_tiles = 2;

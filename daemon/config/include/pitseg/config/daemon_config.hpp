@@ -77,6 +77,8 @@ struct SegmenterSettings {
   float fallback_min_uncovered = core::SegmenterConfig{}.fallback_min_uncovered;
   float fallback_reach_quantile = core::SegmenterConfig{}.fallback_reach_quantile;
   float fallback_min_unlabelled = core::SegmenterConfig{}.fallback_min_unlabelled;
+  float continue_sector_deg = core::SegmenterConfig{}.continue_sector_deg;
+  float continue_tolerance_m = core::SegmenterConfig{}.continue_tolerance;
   float background_k = core::SegmenterConfig{}.background.k;
   bool frozen = core::SegmenterConfig{}.background.frozen;
   float update_rate = core::SegmenterConfig{}.background.update_rate;

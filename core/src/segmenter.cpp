@@ -506,6 +506,15 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // Points beyond the map's coverage (the survey's reach). A few: the nearest mapped ground,
   // extrapolated. Many: the map-free fallback (flagged 0x40), out to where nearly all of them
   // are; the farthest few beyond it are extrapolated like the few.
+  // An unclassified off-map point labelled from the map's edge (extrapolated or carried on).
+  auto label_off_map = [&](std::uint32_t i, bool ground) {
+    labels[i] = static_cast<std::uint8_t>(
+        static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) |
+        (labels[i] & kLabelRoiBit));
+    --rep.unclassified;
+    ++(ground ? rep.ground : rep.nonground);
+    ++rep.extrapolated;
+  };
   auto extrapolate = [&](std::span<const std::uint32_t> idx) {
     // Nearest mapped ground within extrapolate_radius, its plane extrapolated.
     const auto rmax = static_cast<int>(std::ceil(config_.extrapolate_radius / cell_size));
@@ -515,14 +524,6 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     const float ray_step = 2.0F * cell_size;
     const int ray_steps = static_cast<int>(std::max(config_.extrapolate_ray_max, 0.0F) / ray_step);
     const int base_steps = std::max(1, static_cast<int>(config_.extrapolate_baseline / ray_step));
-    auto label_off_map = [&](std::uint32_t i, bool ground) {
-      labels[i] = static_cast<std::uint8_t>(
-          static_cast<std::uint8_t>(ground ? LabelClass::kGround : LabelClass::kNonGround) |
-          (labels[i] & kLabelRoiBit));
-      --rep.unclassified;
-      ++(ground ? rep.ground : rep.nonground);
-      ++rep.extrapolated;
-    };
     auto extrapolate_along_ray = [&](std::uint32_t i) {
       const float x = s.mx[i], y = s.my[i], z = s.mz[i];
       const float ux = sx - x, uy = sy - y;
@@ -707,12 +708,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
         const bool fits = d >= -2.0F * tol && d <= tol;
         if (!ground) {
           if (d < -2.0F * tol) continue;
-          labels[i] = static_cast<std::uint8_t>(
-              static_cast<std::uint8_t>(fits ? LabelClass::kGround : LabelClass::kNonGround) |
-              (labels[i] & kLabelRoiBit));
-          --rep.unclassified;
-          ++(fits ? rep.ground : rep.nonground);
-          ++rep.extrapolated;
+          label_off_map(i, fits);
           // Obstacle completion as on the map: a rock's low part fits the surface, but stands
           // out from it next to the rock's clearly non-ground part.
           const CellRef own = map_at.cell(s.mx[i], s.my[i]);

@@ -154,6 +154,9 @@ std::vector<std::string> FallbackConfig::validate() const {
   if (max_range > 1000.0F) e.emplace_back("max_range must be <= 1000 m");
   positive(ground_distance, "ground_distance");
   non_negative(ground_distance_per_m, "ground_distance_per_m");
+  non_negative(band_k, "band_k");
+  positive(ground_distance_min, "ground_distance_min");
+  if (ground_distance_min > ground_distance) e.emplace_back("ground_distance_min must be <= ground_distance");
   positive(seed_margin, "seed_margin");
   positive(vertical_distance, "vertical_distance");
   non_negative(max_step, "max_step");
@@ -476,6 +479,22 @@ void FallbackSegmenter::fit_patch(std::uint32_t ring, std::uint32_t sector,
   patch.cz = fit.cz;
   patch.cr = std::sqrt(fit.cx * fit.cx + fit.cy * fit.cy);
   patch.tilt_known = fit.tilt_known;
+  patch.band = band;
+  if (config_.band_k > 0.0F) {
+    // The points' spread about the final plane, weighted as in the refits.
+    float sw = 0.0F, swd = 0.0F;
+    for (std::uint32_t i = 0; i < n; i += stride) {
+      const float dist = fit.nx * x[i] + fit.ny * y[i] + fit.nz * z[i] + fit.d;
+      if (!(w[i] > 0.0F && std::fabs(dist) < band)) continue;
+      const float q = std::max(dist, 0.0F) * inv_band;
+      const float b = (1.0F - q * q) * (1.0F - q * q);
+      sw += b;
+      swd += b * dist * dist;
+    }
+    if (sw > 0.0F) {
+      patch.band = std::clamp(config_.band_k * std::sqrt(swd / sw), std::min(config_.ground_distance_min, band), band);
+    }
+  }
   if (fit.tilt_known && fit.nz < cos_max_slope_) {
     patch.status = PatchStatus::kSteep;
     ++report.patches_steep;
@@ -609,10 +628,10 @@ FallbackReport FallbackSegmenter::segment(std::span<const float> x, std::span<co
       const std::uint32_t begin = patch_start_[pid];
       const std::uint32_t end = patch_start_[pid + 1U];
       if (patch.status == PatchStatus::kGround) {
-        const float nx = patch.nx, ny = patch.ny, nz = patch.nz, d = patch.d;
+        const float nx = patch.nx, ny = patch.ny, nz = patch.nz, d = patch.d, pband = patch.band;
         for (std::uint32_t j = begin; j < end; ++j) {
           const float dist = nx * px[j] + ny * py[j] + nz * pz[j] + d;
-          const bool g = (flags[j] & kVertical) == 0 && dist < band;
+          const bool g = (flags[j] & kVertical) == 0 && dist < pband;
           out[order[j]] = g ? 1 : 2;
           ground += g ? 1U : 0U;
         }

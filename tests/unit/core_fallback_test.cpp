@@ -368,6 +368,54 @@ TEST(FallbackScene, FlatPlaneWithBoxes) {
   EXPECT_GT(r.score.tn, 1500U);
 }
 
+// Rocks 0.3-0.4 m tall on a smooth road, seen with 2 cm range noise: the patches' own spread is
+// a few centimetres, so their band narrows (band_k) and keeps the rocks' faces from 0.09 m up out
+// of the ground; the fixed 0.15 m band (band_k 0, Patchwork's) takes them in. The road stays
+// ground either way.
+TEST(FallbackScene, ANarrowBandOnASmoothRoadKeepsTheLowPartOfRocksOut) {
+  Scene scene;
+  scene.ground = [](float, float) { return -1.73F; };
+  scene.max_slope = 0.01F;
+  for (int k = 0; k < 12; ++k) {
+    const float x = 6.0F + 2.5F * static_cast<float>(k), y = (k % 2 == 0 ? -1.0F : 1.0F) * (2.0F + 0.3F * static_cast<float>(k % 5));
+    scene.boxes.push_back({x, x + 0.6F, y, y + 0.6F, -1.73F, -1.73F + (k % 3 == 0 ? 0.4F : 0.3F)});
+  }
+  scene.box_ignore_height = 0.0F;
+  const Cast c = pitseg::test::cast(scene, spinning());
+  auto low_faces_ground = [&](float band_k, double& road_recall) {
+    FallbackConfig cfg;
+    cfg.band_k = band_k;
+    FallbackSegmenter seg(cfg);
+    std::vector<std::uint8_t> labels(c.scan.size());
+    seg.segment(c.scan.x, c.scan.y, c.scan.z, c.scan.valid, labels);
+    std::size_t low = 0, low_ground = 0, road = 0, road_ground = 0;
+    for (std::size_t i = 0; i < c.scan.size(); ++i) {
+      const float h = c.scan.z[i] + 1.73F;
+      if (c.truth[i] == 2 && h > 0.09F && h < 0.15F) {
+        ++low;
+        low_ground += labels[i] == 1 ? 1U : 0U;
+      }
+      if (c.truth[i] == 1) {
+        ++road;
+        road_ground += labels[i] == 1 ? 1U : 0U;
+      }
+    }
+    EXPECT_GT(low, 50U);
+    road_recall = static_cast<double>(road_ground) / static_cast<double>(std::max<std::size_t>(road, 1));
+    return static_cast<double>(low_ground) / static_cast<double>(std::max<std::size_t>(low, 1));
+  };
+  double recall_narrow = 0.0, recall_fixed = 0.0;
+  const double narrow = low_faces_ground(FallbackConfig{}.band_k, recall_narrow);
+  const double fixed = low_faces_ground(0.0F, recall_fixed);
+  std::printf("rock faces 0.09-0.15 m up labelled ground: band_k %.1f %.1f %%, fixed band %.1f %%; road recall %.3f / %.3f %%\n",
+              static_cast<double>(FallbackConfig{}.band_k), 100.0 * narrow, 100.0 * fixed, 100.0 * recall_narrow,
+              100.0 * recall_fixed);
+  EXPECT_LE(narrow, 0.2);
+  EXPECT_GE(fixed, 0.9);
+  EXPECT_GE(recall_narrow, 0.998);
+  EXPECT_GE(recall_fixed, 0.998);
+}
+
 Scene ramp(float sensor_height, float grade, float start) {
   Scene s;
   s.ground = [=](float x, float) {
@@ -489,9 +537,9 @@ TEST(FallbackData, SemanticKittiBothProtocols) {
   std::vector<std::uint8_t> labels(l.scan.size());
   seg.segment(l.scan.x, l.scan.y, l.scan.z, l.scan.valid, labels);
   expect_floor("SemanticKITTI Patchwork", score(l.scan, l.classes, labels, Protocol::kPatchworkRepo),
-               {91.34, 96.28, 86.89, 4.60});
+               {91.14, 96.68, 86.19, 4.03});
   expect_floor("SemanticKITTI Patchwork++", score(l.scan, l.classes, labels, Protocol::kPatchworkPP),
-               {95.20, 96.57, 93.86, 8.21});
+               {95.02, 96.65, 93.44, 7.92});
 }
 
 TEST(FallbackData, Rellis3dOffRoad) {
@@ -502,7 +550,7 @@ TEST(FallbackData, Rellis3dOffRoad) {
   std::vector<std::uint8_t> labels(l.scan.size());
   const FallbackReport r = seg.segment(l.scan.x, l.scan.y, l.scan.z, l.scan.valid, labels);
   EXPECT_EQ(r.invalid, 52'517U);  // the (0,0,0) no-return points
-  expect_floor("RELLIS-3D", score(l.scan, l.classes, labels, Protocol::kRellis), {92.79, 89.03, 96.88, 20.70});
+  expect_floor("RELLIS-3D", score(l.scan, l.classes, labels, Protocol::kRellis), {92.79, 89.59, 96.23, 19.37});
 }
 
 // A range limit cuts whole rings and changes no label inside them: a patch is judged against the

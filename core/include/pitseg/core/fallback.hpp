@@ -19,8 +19,9 @@
 ///     a grade allowance over the gap is an object's top or a bench behind a wall, not ground.
 ///     This replaces Patchwork's fixed elevation thresholds and keeps ramps, crossfall and
 ///     downhill roads.
-///  4. In a ground patch every point at most `ground_distance` above the plane (or below it) is
-///     ground. Points in patches without a usable plane are judged against the nearest ground
+///  4. In a ground patch every point at most its band above the plane (or below it) is ground:
+///     `ground_distance`, narrowed to `band_k` times the spread of the patch's own points about
+///     the plane where they lie closer (a smooth road: the low part of a rock is not ground). Points in patches without a usable plane are judged against the nearest ground
 ///     further in, extrapolated to them.
 /// There is no state between calls: every frame is segmented on its own (the fallback runs on
 /// arbitrary, non-consecutive frames, so Patchwork++'s temporal adaptation is not used).
@@ -70,6 +71,13 @@ struct FallbackConfig {
   /// Extra allowance per metre of range (beam-angle noise grows with range; taken at the middle
   /// of each ring), m/m.
   float ground_distance_per_m = 0.001F;
+  /// A ground patch whose own points lie closer to its plane takes a narrower band: band_k times
+  /// their spread about it (RMS, the fit's weights), at least ground_distance_min and at most the
+  /// band above. A smooth road then keeps the low part of a rock or a cone standing on it out of
+  /// the ground; rough terrain keeps the full band. 0 = the fixed band everywhere (Patchwork).
+  float band_k = 4.0F;
+  /// The narrowest band, m: three times the M1's and HDL-64's few-centimetre range noise.
+  float ground_distance_min = 0.06F;
 
   /// A ground plane may tilt at most this much from horizontal, degrees. Roads reach 10 % grade
   /// (5.7°) plus crossfall and levelling error; berm faces (33–40°) and walls must fail.
@@ -160,6 +168,7 @@ class FallbackSegmenter {
     float cx = 0.0F, cy = 0.0F, cz = 0.0F, cr = 0.0F;  // inlier centroid and its range
     float az_center = 0.0F;                            // sector centre azimuth, rad
     bool tilt_known = false;  // inliers span two directions: the plane's tilt is measured
+    float band = 0.0F;        // a ground patch's points at most this far above the plane are ground
     PatchStatus status = PatchStatus::kEmpty;
   };
   // Height of the ground expected at a point from a reference, and the horizontal distance it was

@@ -57,6 +57,7 @@ core:                                   # the 10 Hz core loop
     fallback_min_uncovered: 0.05        # partly off the map: the fallback labels the off-map points from this share of the valid points
     fallback_reach_quantile: 0.99       # partly off the map: the fallback reaches this share of the off-map points (1: all)
     fallback_min_unlabelled: 0.0        # off-map points extrapolation leaves unclassified: the fallback labels them from this share of the valid points (0: never)
+    carry_correction_ms: 2000           # registration starved of ground points: apply the last good correction up to this old instead of falling back (0: never)
     continue_sector_deg: 0.5            # off-map points past extrapolation's reach: the live scan carries the ground on per azimuth sector this wide (0: off)
     continue_tolerance_m: 0.12          # that carried ground: a point this high above it (plus 2 cm per m of gap) is still ground
     background_k: 3.0                   # non-ground beyond k sigma of the cell's ground height

@@ -148,6 +148,7 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
   r.samples = static_cast<std::uint32_t>(n);
   if (n < config_.min_points) {
     r.reason = "stage 1: too few ground points in the shrunk ROI";
+    r.starved = true;
     return false;
   }
   const double c = std::cos(yaw), s = std::sin(yaw);

@@ -150,6 +150,9 @@ struct Segmenter::Impl {
   std::vector<BoundaryPoint> boundary;
   std::uint32_t frame_counter = 0;
   bool roi_valid = false;
+  bool have_corr = false;  // last_corr holds the last frame's good registration correction
+  std::int64_t corr_stamp = 0;  // its reference time, µs
+  Eigen::Isometry3d last_corr = Eigen::Isometry3d::Identity();
   bool have_pivot = false;  // a frame had a pose: prefetch_map() centres on it
   double pivot_x = 0, pivot_y = 0;
 };
@@ -325,9 +328,19 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     rep.registration = s.registration.run(mp, s.ground_cand, s.valid_idx,
                                           std::span<const BoundaryPoint>(s.boundary.data(), nb),
                                           *s.map, pivot, yaw);
+    const std::int64_t age = t_ref - s.corr_stamp;
     if (rep.registration.status == RegistrationStatus::kFailed) {
-      rep.times.registration = s.now() - t3;
-      return finish_fallback(FallbackReason::kRegistrationFailed, &q);
+      if (!(rep.registration.starved && s.have_corr && age >= 0 && age <= config_.carry_correction_us)) {
+        rep.times.registration = s.now() - t3;
+        return finish_fallback(FallbackReason::kRegistrationFailed, &q);
+      }
+      rep.registration.carried = true;
+      rep.registration.reason = "stage 1: too few ground points in the shrunk ROI; the last good correction carried";
+      rep.registration.correction = s.last_corr;
+    } else if (rep.registration.stage1_ok) {
+      s.last_corr = rep.registration.correction;
+      s.corr_stamp = t_ref;
+      s.have_corr = true;
     }
     corr = rep.registration.correction;
     rep.pose = corr * q.pose;

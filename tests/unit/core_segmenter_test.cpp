@@ -279,6 +279,68 @@ TEST(Segmenter, RegistrationUndoesABiasedNav) {
   EXPECT_LT(sc.score(true).rtp, 0.9);
 }
 
+// A frame in which registration finds too few ground points to sample (here: the road's interior
+// hidden, as traffic or the map's end leave it) soon after a registered one applies that frame's
+// correction instead of falling back; one too long after it, or with carrying switched off, falls
+// back.
+TEST(Segmenter, AStarvedRegistrationCarriesTheLastCorrectionForAWhile) {
+  Scene sc;
+  Eigen::Isometry3d biased = sc.true_vehicle;
+  biased.translation() += Eigen::Vector3d(0.1, -0.1, 0.3);
+  biased.linear() = biased.linear() * rotation_from_rpy_deg(-0.4, 0.5, 0.0);
+  auto nav_at = [&](std::int64_t t0) {
+    PoseBuffer b;
+    for (int k = -4; k <= 8; ++k) b.push(test::sample_at(biased, t0 + k * 50'000));
+    return b;
+  };
+  // The starved frame: only points within 1 m of the berm toes and beyond stay valid.
+  Frame starved = sc.frame;
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < starved.size(); ++i) {
+    const Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(starved.x()[i], starved.y()[i], starved.z()[i]);
+    if (std::abs(p.y()) < sc.road.half_width - 1.0) starved.valid()[i] = 0;
+    kept += starved.valid()[i] != 0 ? 1 : 0;
+  }
+  ASSERT_GT(kept, 2000U);
+  auto berm_ground = [&] {  // non-ground points 0.3 m+ above the road labelled ground
+    std::size_t n = 0, g = 0;
+    for (std::size_t i = 0; i < starved.size(); ++i) {
+      if (starved.valid()[i] == 0 || sc.truth[i] != 2) continue;
+      const Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(starved.x()[i], starved.y()[i], starved.z()[i]);
+      if (p.z() - sc.road.road_z(p.x(), p.y()) < 0.3) continue;
+      ++n;
+      g += label_class(sc.labels[i]) == LabelClass::kGround ? 1 : 0;
+    }
+    return std::make_pair(n, g);
+  };
+  auto run = [&](const SegmenterConfig& cfg, std::int64_t later_us) {
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(cfg, sc.rig, &map);
+    const FrameReport first = seg.segment(sc.frame.view(), nav_at(kT), sc.labels);
+    EXPECT_EQ(first.registration.status, RegistrationStatus::kOk) << first.registration.reason;
+    starved.meta.stamp_utc_us = kT + later_us;
+    return seg.segment(starved.view(), nav_at(kT + later_us), sc.labels);
+  };
+  const FrameReport r = run(SegmenterConfig{}, 500'000);
+  EXPECT_EQ(r.registration.status, RegistrationStatus::kFailed);
+  EXPECT_TRUE(r.registration.starved) << r.registration.reason;
+  EXPECT_TRUE(r.registration.carried);
+  ASSERT_EQ(r.fallback, FallbackReason::kNone);
+  const Eigen::Isometry3d err = sc.true_vehicle.inverse() * r.pose;  // the carried correction undid the bias
+  EXPECT_LT(std::abs(err.translation().z()), 0.05);
+  const auto [berm, berm_g] = berm_ground();
+  ASSERT_GT(berm, 500U);
+  EXPECT_LE(double(berm_g), 0.01 * double(berm)) << berm_g << " of " << berm;
+
+  EXPECT_EQ(run(SegmenterConfig{}, 2'500'000).fallback, FallbackReason::kRegistrationFailed);  // too old
+  SegmenterConfig never;
+  never.carry_correction_us = 0;
+  const FrameReport off = run(never, 500'000);
+  EXPECT_EQ(off.fallback, FallbackReason::kRegistrationFailed);
+  EXPECT_FALSE(off.registration.carried);
+}
+
 TEST(Segmenter, FallbackReasons) {
   Scene sc;
   PriorMap map(sc.meta, sc.store, all_tiles());

@@ -376,6 +376,9 @@ const std::vector<Field>& fields() {
     v.push_back(real_field<float>("core.segmenter.fallback_min_unlabelled",
                                   "off-map points extrapolation leaves unclassified: the fallback labels them from this share of the valid points (0: never)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.fallback_min_unlabelled; }, 0.0, 1.0));
+    v.push_back(int_field<int>("core.segmenter.carry_correction_ms",
+                               "registration starved of ground points: apply the last good correction up to this old instead of falling back (0: never)",
+                               [](DaemonConfig& c) -> int& { return c.core.segmenter.carry_correction_ms; }, 0, 60'000));
     v.push_back(real_field<float>("core.segmenter.continue_sector_deg",
                                   "off-map points past extrapolation's reach: the live scan carries the ground on per azimuth sector this wide (0: off)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_sector_deg; }, 0.0, 10.0));
@@ -700,6 +703,7 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.fallback_reach_quantile = s.fallback_reach_quantile;
   c.fallback_min_unlabelled = s.fallback_min_unlabelled;
   c.continue_sector_deg = s.continue_sector_deg;
+  c.carry_correction_us = std::int64_t{s.carry_correction_ms} * 1000;
   c.continue_tolerance = s.continue_tolerance_m;
   c.background.k = s.background_k;
   c.background.frozen = s.frozen;

@@ -60,6 +60,10 @@ struct RegistrationResult {
   const char* reason = "";       ///< why it failed / why stage 2 was skipped
   bool stage1_ok = false;
   bool stage2_ok = false;
+  /// Failed for want of evidence (too few ground points to sample), not against it.
+  bool starved = false;
+  /// The segmenter applied its last good correction instead (a starved frame soon after one).
+  bool carried = false;
   float tz = 0, roll_deg = 0, pitch_deg = 0;   ///< stage 1 (heading frame about the pivot)
   float tx = 0, ty = 0, yaw_deg = 0;           ///< stage 2 (map frame)
   std::uint32_t samples = 0, inliers = 0;      ///< stage 1

@@ -79,6 +79,10 @@ struct SegmenterConfig {
   float min_coverage = 0.25F;    ///< fraction of valid points on mapped cells needed
   std::int64_t reference_offset_us = 50'000;  ///< deskew reference = frame stamp + this
   float registration_radius_no_roi = 50.0F;   ///< without ROI: ground samples within this, m
+  /// A frame whose registration finds too few ground points to sample (the ROI shrinks to little
+  /// at the map's end, or traffic hides the road) applies the last good correction when it is at
+  /// most this old, instead of falling back: the nav's error drifts slowly. 0: always fall back.
+  std::int64_t carry_correction_us = 2'000'000;
   /// In a map-labelled frame, points on unmapped cells are labelled by the fallback when they are
   /// at least this fraction of the valid points; fewer are extrapolated from the map's edge (below)
   /// or stay unclassified (3). The fallback costs most of a whole frame's work (2-3 ms). Lower

@@ -78,6 +78,7 @@ struct SegmenterSettings {
   float fallback_reach_quantile = core::SegmenterConfig{}.fallback_reach_quantile;
   float fallback_min_unlabelled = core::SegmenterConfig{}.fallback_min_unlabelled;
   float continue_sector_deg = core::SegmenterConfig{}.continue_sector_deg;
+  int carry_correction_ms = static_cast<int>(core::SegmenterConfig{}.carry_correction_us / 1000);
   float continue_tolerance_m = core::SegmenterConfig{}.continue_tolerance;
   float background_k = core::SegmenterConfig{}.background.k;
   bool frozen = core::SegmenterConfig{}.background.frozen;

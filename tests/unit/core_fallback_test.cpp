@@ -537,9 +537,9 @@ TEST(FallbackData, SemanticKittiBothProtocols) {
   std::vector<std::uint8_t> labels(l.scan.size());
   seg.segment(l.scan.x, l.scan.y, l.scan.z, l.scan.valid, labels);
   expect_floor("SemanticKITTI Patchwork", score(l.scan, l.classes, labels, Protocol::kPatchworkRepo),
-               {91.14, 96.68, 86.19, 4.03});
+               {91.08, 96.76, 86.03, 3.92});
   expect_floor("SemanticKITTI Patchwork++", score(l.scan, l.classes, labels, Protocol::kPatchworkPP),
-               {95.02, 96.65, 93.44, 7.92});
+               {94.99, 96.74, 93.31, 7.65});
 }
 
 TEST(FallbackData, Rellis3dOffRoad) {
@@ -550,7 +550,7 @@ TEST(FallbackData, Rellis3dOffRoad) {
   std::vector<std::uint8_t> labels(l.scan.size());
   const FallbackReport r = seg.segment(l.scan.x, l.scan.y, l.scan.z, l.scan.valid, labels);
   EXPECT_EQ(r.invalid, 52'517U);  // the (0,0,0) no-return points
-  expect_floor("RELLIS-3D", score(l.scan, l.classes, labels, Protocol::kRellis), {92.79, 89.59, 96.23, 19.37});
+  expect_floor("RELLIS-3D", score(l.scan, l.classes, labels, Protocol::kRellis), {92.84, 89.68, 96.23, 19.17});
 }
 
 // A range limit cuts whole rings and changes no label inside them: a patch is judged against the

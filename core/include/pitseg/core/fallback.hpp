@@ -79,9 +79,13 @@ struct FallbackConfig {
   /// The narrowest band, m: three times the M1's and HDL-64's few-centimetre range noise.
   float ground_distance_min = 0.06F;
 
-  /// A ground plane may tilt at most this much from horizontal, degrees. Roads reach 10 % grade
-  /// (5.7°) plus crossfall and levelling error; berm faces (33–40°) and walls must fail.
-  float max_ground_slope_deg = 25.0F;
+  /// A ground plane may tilt at most this much from horizontal, degrees: twice the steepest road
+  /// (a 10 % ramp, 5.7°, plus crossfall and levelling error). Berm faces (33–40°) and walls fail,
+  /// and so does a patch whose plane a berm's toe tilts up from the road beside it: its points
+  /// are then judged against the ground further in. (25° labelled the toes of berms ground: on
+  /// the four simulated mines' map-free runs all points R_FP 3.4–4.1 → 2.7–3.5 %, road R_TP
+  /// +0.01–0.03 point; SemanticKITTI and RELLIS samples within 0.06 point of F1.)
+  float max_ground_slope_deg = 15.0F;
   /// Seed planes steeper than this are vertical structure (walls, trunks, truck sides), degrees.
   float vertical_slope_deg = 60.0F;
   float vertical_distance = 0.1F;  ///< points this close to a vertical seed plane are non-ground, m

@@ -150,9 +150,13 @@ struct Segmenter::Impl {
   std::vector<BoundaryPoint> boundary;
   std::uint32_t frame_counter = 0;
   bool roi_valid = false;
-  bool have_corr = false;  // last_corr holds the last frame's good registration correction
-  std::int64_t corr_stamp = 0;  // its reference time, µs
-  Eigen::Isometry3d last_corr = Eigen::Isometry3d::Identity();
+  // The last registered frame's correction (dropped when the nav fails a frame): its result,
+  // its rotation in that frame's vehicle axes, its shift at that vehicle, its reference time (µs).
+  bool have_corr = false;
+  RegistrationResult last_reg;
+  Eigen::Matrix3d corr_rotation_body = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d corr_shift = Eigen::Vector3d::Zero();
+  std::int64_t corr_stamp = 0;
   bool have_pivot = false;  // a frame had a pose: prefetch_map() centres on it
   double pivot_x = 0, pivot_y = 0;
 };
@@ -219,6 +223,11 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // The whole frame to the map-free segmenter (or unclassified when it is disabled).
   auto finish_fallback = [&](FallbackReason why, const PoseQuery* q) {
     rep.fallback = why;
+    // A correction is carried across frames with a usable nav only (a gap or a worse fix may
+    // change the nav's error); a failed registration or a stretch off the map keep it.
+    if (why == FallbackReason::kNoNav || why == FallbackReason::kNavGap || why == FallbackReason::kNavQuality) {
+      s.have_corr = false;
+    }
     if (!config_.use_fallback) {
       for (std::uint32_t i : s.valid_idx) labels[i] = static_cast<std::uint8_t>(LabelClass::kUnclassified);
       rep.unclassified = rep.valid;
@@ -305,6 +314,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   Eigen::Isometry3d corr = Eigen::Isometry3d::Identity();
   if (config_.use_registration) {
     s.ground_cand.clear();
+    std::size_t ungated = 0;  // candidates before the height gate
     const float r2 = config_.registration_radius_no_roi * config_.registration_radius_no_roi;
     const float gate = config_.registration.initial_gate;
     // Stage 1 samples about max_points of them: look at a strided subset, ~8x the need.
@@ -320,6 +330,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       }
       const CellRef c = map_at.cell(s.mx[i], s.my[i]);
       if (!c.has_ground()) continue;
+      ++ungated;
       if (std::abs(s.mz[i] - c.ground_at(s.mx[i], s.my[i])) > gate) continue;
       s.ground_cand.push_back(i);
     }
@@ -329,16 +340,34 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
                                           std::span<const BoundaryPoint>(s.boundary.data(), nb),
                                           *s.map, pivot, yaw);
     const std::int64_t age = t_ref - s.corr_stamp;
+    const Eigen::Matrix3d rv = q.pose.linear();
     if (rep.registration.status == RegistrationStatus::kFailed) {
-      if (!(rep.registration.starved && s.have_corr && age >= 0 && age <= config_.carry_correction_us)) {
+      // Starved, not contradicted: few points over mapped ground at all, not many that the
+      // height gate above took (a nav jump).
+      const bool starved = rep.registration.starved && ungated < config_.registration.min_points;
+      if (!(starved && s.have_corr && age >= 0 && age <= config_.carry_correction_us)) {
         rep.times.registration = s.now() - t3;
         return finish_fallback(FallbackReason::kRegistrationFailed, &q);
       }
+      // The nav's attitude error turns with the vehicle, its position error stays put: the
+      // rotation in the vehicle frame, the shift at the vehicle, both rebuilt about this frame's.
+      const RegistrationResult& last = s.last_reg;
+      rep.registration.tz = last.tz;
+      rep.registration.roll_deg = last.roll_deg;
+      rep.registration.pitch_deg = last.pitch_deg;
+      rep.registration.tx = last.tx;
+      rep.registration.ty = last.ty;
+      rep.registration.yaw_deg = last.yaw_deg;
       rep.registration.carried = true;
       rep.registration.reason = "stage 1: too few ground points in the shrunk ROI; the last good correction carried";
-      rep.registration.correction = s.last_corr;
+      const Eigen::Matrix3d r = rv * s.corr_rotation_body * rv.transpose();
+      rep.registration.correction.linear() = r;
+      rep.registration.correction.translation() = pivot - r * pivot + s.corr_shift;
     } else if (rep.registration.stage1_ok) {
-      s.last_corr = rep.registration.correction;
+      const Eigen::Isometry3d& c = rep.registration.correction;
+      s.last_reg = rep.registration;
+      s.corr_rotation_body = rv.transpose() * c.linear() * rv;
+      s.corr_shift = c * pivot - pivot;
       s.corr_stamp = t_ref;
       s.have_corr = true;
     }
@@ -642,9 +671,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     complete_obstacles();
   };
   // The road running on past extrapolation's reach, carried along the live scan: per azimuth
-  // sector, in order of range, the ground points (the map's and extrapolation's) from a little
-  // before the first off-map point left unclassified, and those points (SegmenterConfig's
-  // continue_* fields). Labels only the unclassified ones.
+  // sector, in order of range, the ground points (the map's, extrapolation's, the partial
+  // fallback's) from a little before the first off-map point left unclassified, and those points
+  // (SegmenterConfig's continue_* fields). Labels only the unclassified ones.
   auto continue_ground = [&](std::span<const std::uint32_t> idx) {
     if (!(config_.continue_sector_deg > 0.0F)) return;
     const float per_rad = 1.0F / (std::max(config_.continue_sector_deg, 0.05F) * static_cast<float>(kDeg));
@@ -694,7 +723,8 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       // exp(-(r_now - r_i) / memory) (it follows a grade change), its grade drawn towards the last
       // estimate by a prior worth a point spread of 1 m (points of one scan line do not set it).
       // Sums about the sector's first ground point (r00, z00).
-      float r00 = 0.0F, z00 = 0.0F, sw = 0.0F, sr = 0.0F, szs = 0.0F, srr = 0.0F, srz = 0.0F, g = 0.0F;
+      float r00 = 0.0F, z00 = 0.0F, g = 0.0F;
+      double sw = 0.0, sr = 0.0, szs = 0.0, srr = 0.0, srz = 0.0;  // double: a variance of centimetres over 100 m
       float r_last = 0.0F;  // the last ground point's range
       bool have = false;
       for (std::size_t k = b; k < e; ++k) {
@@ -705,17 +735,20 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           if (!ground) continue;  // nothing to carry yet
           r00 = r_last = r;
           z00 = z;
-          sw = 1.0F;
+          sw = 1.0;
           have = true;
           continue;
         }
         const float gap = r - r_last;
         const float tol = tol0 + tol_per_m * gap;
         if (tol > bg.max_threshold) break;  // the rest of the sector lies farther still
-        const float rm = sr / sw, zm = szs / sw;
-        const float vrr = srr / sw - rm * rm, vrz = srz / sw - rm * zm;
-        g = std::clamp((sw * vrz + g) / (sw * std::max(vrr, 0.0F) + 1.0F), -max_grade, max_grade);
-        const float d = z - z00 - (zm + g * (r - r00 - rm));
+        const double rm = sr / sw, zm = szs / sw;
+        const double vrr = srr / sw - rm * rm, vrz = srz / sw - rm * zm;
+        const double gd = static_cast<double>(g);
+        const auto g_now = static_cast<float>(
+            std::clamp((sw * vrz + gd) / (sw * std::max(vrr, 0.0) + 1.0), -static_cast<double>(max_grade),
+                       static_cast<double>(max_grade)));
+        const float d = z - z00 - static_cast<float>(zm + static_cast<double>(g_now) * (static_cast<double>(r - r00) - rm));
         // Ground within the tolerance above the line; well below it: a drop, not labelled. The
         // ground points labelled before (the map's, extrapolation's) all carry the line.
         const bool fits = d >= -2.0F * tol && d <= tol;
@@ -734,9 +767,10 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           }
         }
         if (!fits && !ground) continue;
-        const float decay = std::exp(-(r - r_last) / memory);
-        const float rq = r - r00, zq = z - z00;
-        sw = sw * decay + 1.0F;
+        g = g_now;  // the prior moves with the sums only
+        const double decay = std::exp(-static_cast<double>(r - r_last) / static_cast<double>(memory));
+        const auto rq = static_cast<double>(r - r00), zq = static_cast<double>(z - z00);
+        sw = sw * decay + 1.0;
         sr = sr * decay + rq;
         szs = szs * decay + zq;
         srr = srr * decay + rq * rq;

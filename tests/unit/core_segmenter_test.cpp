@@ -280,63 +280,74 @@ TEST(Segmenter, RegistrationUndoesABiasedNav) {
 }
 
 // A frame in which registration finds too few ground points to sample (here: the road's interior
-// hidden, as traffic or the map's end leave it) soon after a registered one applies that frame's
-// correction instead of falling back; one too long after it, or with carrying switched off, falls
-// back.
+// hidden, as traffic or the map's end leave it) soon after a registered one, 15 m further along
+// the road, applies that frame's correction rebuilt about the vehicle's new position instead of
+// falling back; one too long after it (or before it: a replay looping), or with carrying
+// switched off, falls back.
 TEST(Segmenter, AStarvedRegistrationCarriesTheLastCorrectionForAWhile) {
-  Scene sc;
-  Eigen::Isometry3d biased = sc.true_vehicle;
-  biased.translation() += Eigen::Vector3d(0.1, -0.1, 0.3);
-  biased.linear() = biased.linear() * rotation_from_rpy_deg(-0.4, 0.5, 0.0);
-  auto nav_at = [&](std::int64_t t0) {
+  Scene sc;            // the registered frame, vehicle at x = 20 m
+  Scene ahead(35.0);   // the starved frame, 15 m further along the 3 % grade
+  const Eigen::Isometry3d bias = [] {
+    Eigen::Isometry3d b = Eigen::Isometry3d::Identity();
+    b.translation() = Eigen::Vector3d(0.1, -0.1, 0.3);
+    b.linear() = rotation_from_rpy_deg(-0.4, 0.5, 0.0);
+    return b;
+  }();
+  auto nav_at = [&](const Eigen::Isometry3d& truth, std::int64_t t0) {  // the same error in the vehicle frame
     PoseBuffer b;
-    for (int k = -4; k <= 8; ++k) b.push(test::sample_at(biased, t0 + k * 50'000));
+    for (int k = -4; k <= 8; ++k) b.push(test::sample_at(truth * bias, t0 + k * 50'000));
     return b;
   };
   // The starved frame: only points within 1 m of the berm toes and beyond stay valid.
-  Frame starved = sc.frame;
-  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  Frame starved = ahead.frame;
+  const Eigen::Isometry3d map_from_lidar = ahead.true_vehicle * ahead.rig.vehicle_from_lidar;
   std::size_t kept = 0;
   for (std::size_t i = 0; i < starved.size(); ++i) {
     const Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(starved.x()[i], starved.y()[i], starved.z()[i]);
-    if (std::abs(p.y()) < sc.road.half_width - 1.0) starved.valid()[i] = 0;
+    if (std::abs(p.y()) < ahead.road.half_width - 1.0) starved.valid()[i] = 0;
     kept += starved.valid()[i] != 0 ? 1 : 0;
   }
   ASSERT_GT(kept, 2000U);
+  std::vector<std::uint8_t> labels(starved.size(), 0);
   auto berm_ground = [&] {  // non-ground points 0.3 m+ above the road labelled ground
     std::size_t n = 0, g = 0;
     for (std::size_t i = 0; i < starved.size(); ++i) {
-      if (starved.valid()[i] == 0 || sc.truth[i] != 2) continue;
+      if (starved.valid()[i] == 0 || ahead.truth[i] != 2) continue;
       const Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(starved.x()[i], starved.y()[i], starved.z()[i]);
-      if (p.z() - sc.road.road_z(p.x(), p.y()) < 0.3) continue;
+      if (p.z() - ahead.road.road_z(p.x(), p.y()) < 0.3) continue;
       ++n;
-      g += label_class(sc.labels[i]) == LabelClass::kGround ? 1 : 0;
+      g += label_class(labels[i]) == LabelClass::kGround ? 1 : 0;
     }
     return std::make_pair(n, g);
   };
   auto run = [&](const SegmenterConfig& cfg, std::int64_t later_us) {
     PriorMap map(sc.meta, sc.store, all_tiles());
     Segmenter seg(cfg, sc.rig, &map);
-    const FrameReport first = seg.segment(sc.frame.view(), nav_at(kT), sc.labels);
+    const FrameReport first = seg.segment(sc.frame.view(), nav_at(sc.true_vehicle, kT), sc.labels);
     EXPECT_EQ(first.registration.status, RegistrationStatus::kOk) << first.registration.reason;
     starved.meta.stamp_utc_us = kT + later_us;
-    return seg.segment(starved.view(), nav_at(kT + later_us), sc.labels);
+    return seg.segment(starved.view(), nav_at(ahead.true_vehicle, kT + later_us), labels);
   };
-  const FrameReport r = run(SegmenterConfig{}, 500'000);
+  const FrameReport r = run(SegmenterConfig{}, 1'000'000);
   EXPECT_EQ(r.registration.status, RegistrationStatus::kFailed);
   EXPECT_TRUE(r.registration.starved) << r.registration.reason;
   EXPECT_TRUE(r.registration.carried);
   ASSERT_EQ(r.fallback, FallbackReason::kNone);
-  const Eigen::Isometry3d err = sc.true_vehicle.inverse() * r.pose;  // the carried correction undid the bias
-  EXPECT_LT(std::abs(err.translation().z()), 0.05);
+  // The carried correction undid the nav's error at the new position: its pitch error, about the
+  // old position, would have put the vehicle 15 m on some 13 cm off in height.
+  const Eigen::Isometry3d err = ahead.true_vehicle.inverse() * r.pose;
+  EXPECT_LT(std::abs(err.translation().z()), 0.04) << err.translation().transpose();
+  EXPECT_LT(std::abs(err.translation().y()), 0.15) << err.translation().transpose();
   const auto [berm, berm_g] = berm_ground();
   ASSERT_GT(berm, 500U);
   EXPECT_LE(double(berm_g), 0.01 * double(berm)) << berm_g << " of " << berm;
+  EXPECT_EQ(r.ground + r.nonground + r.unclassified, r.valid);
 
   EXPECT_EQ(run(SegmenterConfig{}, 2'500'000).fallback, FallbackReason::kRegistrationFailed);  // too old
+  EXPECT_EQ(run(SegmenterConfig{}, -1'000'000).fallback, FallbackReason::kRegistrationFailed);  // before it
   SegmenterConfig never;
   never.carry_correction_us = 0;
-  const FrameReport off = run(never, 500'000);
+  const FrameReport off = run(never, 1'000'000);
   EXPECT_EQ(off.fallback, FallbackReason::kRegistrationFailed);
   EXPECT_FALSE(off.registration.carried);
 }
@@ -446,6 +457,8 @@ TEST(Segmenter, RoadRunningOnPastTheMapIsCarriedAlongTheLiveScan) {
   const Tally on = run(cfg, r);
   ASSERT_EQ(r.fallback, FallbackReason::kNone);
   ASSERT_EQ(r.fallback_points, 0U);
+  EXPECT_EQ(r.ground + r.nonground + r.unclassified, r.valid);
+  const std::uint32_t extrapolated_on = r.extrapolated;
   ASSERT_GT(on.road, 200U);
   ASSERT_GT(on.rock_high, 20U);
   EXPECT_GE(double(on.road_ground), 0.97 * double(on.road)) << on.road_ground << " of " << on.road;
@@ -457,6 +470,7 @@ TEST(Segmenter, RoadRunningOnPastTheMapIsCarriedAlongTheLiveScan) {
   off.continue_sector_deg = 0.0F;
   const Tally without = run(off, r);
   EXPECT_LE(double(without.road_ground), 0.05 * double(without.road)) << without.road_ground << " of " << without.road;
+  EXPECT_GE(extrapolated_on, r.extrapolated + on.road_ground - without.road_ground);  // they count as extrapolated
   std::printf("road 20 m+ past the map's edge: %zu points, ground %zu (non-ground %zu), without it %zu; "
               "0.3 m+ above the road: %zu points (%zu on rocks), ground %zu\n",
               on.road, on.road_ground, on.road_nonground, without.road_ground, on.high, on.rock_high, on.high_ground);

@@ -384,7 +384,7 @@ const std::vector<Field>& fields() {
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_sector_deg; }, 0.0, 10.0));
     v.push_back(real_field<float>("core.segmenter.continue_tolerance_m",
                                   "that carried ground: a point this high above it (plus 2 cm per m of gap) is still ground",
-                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_tolerance_m; }, 0.01, 1.0));
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_tolerance_m; }, 0.01, 0.4));
     v.push_back(real_field<float>("core.segmenter.background_k", "non-ground beyond k sigma of the cell's ground height",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.background_k; }, 0.5, 50.0));
     v.push_back(bool_field("core.segmenter.frozen", "never update the map's Gaussians online",

@@ -81,7 +81,10 @@ struct SegmenterConfig {
   float registration_radius_no_roi = 50.0F;   ///< without ROI: ground samples within this, m
   /// A frame whose registration finds too few ground points to sample (the ROI shrinks to little
   /// at the map's end, or traffic hides the road) applies the last good correction when it is at
-  /// most this old, instead of falling back: the nav's error drifts slowly. 0: always fall back.
+  /// most this old, instead of falling back: the nav's error drifts slowly. Rebuilt about the
+  /// vehicle's new position and heading (attitude error in the vehicle's axes, position error in
+  /// the map's). Not across a frame without a usable nav, nor when the height gate took the
+  /// candidates (a nav jump). 0: always fall back.
   std::int64_t carry_correction_us = 2'000'000;
   /// In a map-labelled frame, points on unmapped cells are labelled by the fallback when they are
   /// at least this fraction of the valid points; fewer are extrapolated from the map's edge (below)
@@ -118,16 +121,16 @@ struct SegmenterConfig {
   float extrapolate_grade_sigma = 0.01F;
   /// Past extrapolation's reach the live scan carries the ground on (the road running on past
   /// the survey): per azimuth sector of this width seen from the sensor, the points in order of
-  /// range. A line z(range) is fitted to the sector's ground points (the map's and
-  /// extrapolation's, then those accepted here), each weighted by exp(-Δrange / continue_memory)
+  /// range. A line z(range) is fitted to the sector's ground points (the map's, extrapolation's
+  /// or the partial fallback's, then those accepted here), each weighted by exp(-Δrange / continue_memory)
   /// so it follows a grade change; an unclassified off-map point within continue_tolerance +
   /// continue_grade_change × its distance from the last ground point above the line is ground,
   /// higher non-ground (with obstacle completion, as on the map), more than twice that below it
   /// (a drop, the far side of a crest) unclassified; where that tolerance passes max_threshold
-  /// (a gap behind an occluder) the sector ends. Labelled points count as extrapolated.
-  /// 0 disables it.
+  /// (a gap behind an occluder) the sector ends. Labelled points count as extrapolated. It runs
+  /// after extrapolation (extrapolate_radius > 0). 0 disables it.
   float continue_sector_deg = 0.5F;
-  float continue_tolerance = 0.12F;      ///< m: two points' noise and the road's roughness, 3σ
+  float continue_tolerance = 0.12F;      ///< m: two points' noise and the road's roughness, 3σ (< max_threshold)
   float continue_grade_change = 0.02F;   ///< m per m of gap: the grade may change that much
   float continue_memory = 3.0F;          ///< m of range over which the line forgets a point
   /// Tiles prefetch_map() loads at most per call (between frames; ~1 ms each: two stay well within

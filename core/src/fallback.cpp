@@ -79,6 +79,14 @@ struct Moments {
   }
 };
 
+// A point's weight in the ground plane's refits, dist above (< 0: below) the last plane: points
+// above weigh less the higher they are (biweight, zero at the band's edge), points below fully.
+inline float refit_weight(float dist, float inv_band) noexcept {
+  const float q = std::max(dist, 0.0F) * inv_band;
+  const float b = 1.0F - q * q;
+  return b * b;
+}
+
 // Weighted least-squares plane from moments about (ox, oy, oz): the normal is the eigenvector of
 // the smallest covariance eigenvalue, oriented up.
 Fit fit_plane(const Moments& m, float ox, float oy, float oz) noexcept {
@@ -459,9 +467,7 @@ void FallbackSegmenter::fit_patch(std::uint32_t ring, std::uint32_t sector,
       const float dx = x[i] - ox, dy = y[i] - oy, dz = z[i] - oz;
       const float dist = fnx * dx + fny * dy + fnz * dz + fd;
       if (!(w[i] > 0.0F && std::fabs(dist) < band)) continue;
-      const float q = std::max(dist, 0.0F) * inv_band;
-      const float b = 1.0F - q * q;
-      mo.add(dx, dy, dz, b * b);
+      mo.add(dx, dy, dz, refit_weight(dist, inv_band));
     }
     fit = finish(fit_plane(mo, ox, oy, oz));
   }
@@ -479,22 +485,6 @@ void FallbackSegmenter::fit_patch(std::uint32_t ring, std::uint32_t sector,
   patch.cz = fit.cz;
   patch.cr = std::sqrt(fit.cx * fit.cx + fit.cy * fit.cy);
   patch.tilt_known = fit.tilt_known;
-  patch.band = band;
-  if (config_.band_k > 0.0F) {
-    // The points' spread about the final plane, weighted as in the refits.
-    float sw = 0.0F, swd = 0.0F;
-    for (std::uint32_t i = 0; i < n; i += stride) {
-      const float dist = fit.nx * x[i] + fit.ny * y[i] + fit.nz * z[i] + fit.d;
-      if (!(w[i] > 0.0F && std::fabs(dist) < band)) continue;
-      const float q = std::max(dist, 0.0F) * inv_band;
-      const float b = (1.0F - q * q) * (1.0F - q * q);
-      sw += b;
-      swd += b * dist * dist;
-    }
-    if (sw > 0.0F) {
-      patch.band = std::clamp(config_.band_k * std::sqrt(swd / sw), std::min(config_.ground_distance_min, band), band);
-    }
-  }
   if (fit.tilt_known && fit.nz < cos_max_slope_) {
     patch.status = PatchStatus::kSteep;
     ++report.patches_steep;
@@ -506,6 +496,21 @@ void FallbackSegmenter::fit_patch(std::uint32_t ring, std::uint32_t sector,
     patch.status = PatchStatus::kElevated;
     ++report.patches_elevated;
     return;
+  }
+  // Its band (only a ground patch's is used): narrower where its points lie closer to the plane.
+  patch.band = band;
+  if (config_.band_k > 0.0F) {
+    float sw = 0.0F, swd = 0.0F;  // the points' spread about the final plane, weighted as in the refits
+    for (std::uint32_t i = 0; i < n; i += stride) {
+      const float dist = fit.nx * x[i] + fit.ny * y[i] + fit.nz * z[i] + fit.d;
+      if (!(w[i] > 0.0F && std::fabs(dist) < band)) continue;
+      const float b = refit_weight(dist, inv_band);
+      sw += b;
+      swd += b * dist * dist;
+    }
+    if (sw > 0.0F) {
+      patch.band = std::clamp(config_.band_k * std::sqrt(swd / sw), std::min(config_.ground_distance_min, band), band);
+    }
   }
   patch.status = PatchStatus::kGround;
   ++report.patches_ground;

@@ -188,11 +188,6 @@ TEST(MapBuilder, ThickGroundLayerIsGroundNotMixed) {
   EXPECT_EQ(cell(b, 20.25, 5.25).cls, core::CellClass::kMixed) << "the box on the ground";
 }
 
-// Up a bench face: a strip of bench floor a cell wide between the crest and the foot of a berm
-// that rises behind it (from below, only that strip of the bench is seen). Too narrow for the
-// width test and for a 3x3 plane (its neighbours are the faces), it is ground: its own points lie
-// level, terrain rises on one side and falls away on the other. The berm's crest, as narrow and
-// as level, has lower terrain on both sides: not ground. The strip is no road edge.
 // A drain 0.6 m deep, one cell wide, in the road: the cells around it fail the flatness test
 // (their 3x3 neighbourhood holds its bottom, a step over max_step), though their own points lie on
 // the road. Enclosed by ground, they are ground measured from their own points, not holes with an
@@ -215,9 +210,15 @@ TEST(MapBuilder, CellsBesideADeepDrainAreGroundAndTheDrainIsNot) {
       EXPECT_EQ(c.flags & core::kCellInterpolated, 0) << "dx " << dx << " dy " << dy;
     }
   }
-  EXPECT_EQ(b->stats().cells_refilled, 8U);
+  // Taken as the rows before a drop (extend_ground()), or else refilled (fill_holes()).
+  EXPECT_EQ(b->stats().cells_crest + b->stats().cells_refilled, 8U);
 }
 
+// Up a bench face: a strip of bench floor a cell wide between the crest and the foot of a berm
+// that rises behind it (from below, only that strip of the bench is seen). Too narrow for the
+// width test and for a 3x3 plane (its neighbours are the faces), it is ground: its own points lie
+// level, terrain rises on one side and falls away on the other. The berm's crest, as narrow and
+// as level, has lower terrain on both sides: not ground. The strip is no road edge.
 TEST(MapBuilder, LedgeBetweenAFaceAndABermIsGroundButACrestIsNot) {
   Pts pts;
   surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float) {
@@ -237,6 +238,59 @@ TEST(MapBuilder, LedgeBetweenAFaceAndABermIsGroundButACrestIsNot) {
     EXPECT_EQ(ledge.flags & core::kCellBoundary, 0) << "y = " << y;
     EXPECT_NE(cell(b, 24.25, y).cls, core::CellClass::kGround) << "the berm's crest at y = " << y;
   }
+}
+
+// A bench floor ending at a crest, its face falling 4 m to the floor below. The last row of cells
+// before the crest holds the face's top in its 3x3 plane, which tilts past the slope limit, yet
+// its own points lie level with the floor beside it: ground. A berm with gentle 25° faces on the
+// same floor: the cell on its face above the toe spans less than a step and lies next to ground,
+// but the berm rises beside it: not taken.
+TEST(MapBuilder, TheRowBeforeACrestIsGroundButABermsFaceIsNot) {
+  Pts pts;
+  surface(pts, 8.0F, 34.0F, -10.0F, 14.0F, 0.1F, [](float x, float y) {
+    if (x < 24.0F) {
+      const float berm = 1.5F - 0.466F * std::abs(y - 10.0F);  // along y = 10, 1.5 m high
+      return std::max(0.0F, berm);                            // bench floor
+    }
+    if (x < 26.0F) return -2.0F * (x - 24.0F);  // the face, 63°, down 4 m
+    return -4.0F;                              // the floor below
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double y : {-5.25, 0.25, 5.25}) {
+    EXPECT_EQ(cell(b, 15.25, y).cls, core::CellClass::kGround) << "bench floor, y = " << y;
+    EXPECT_EQ(cell(b, 23.75, y).cls, core::CellClass::kGround) << "the row before the crest, y = " << y;
+    EXPECT_NE(cell(b, 24.25, y).cls, core::CellClass::kGround) << "the face, y = " << y;
+    EXPECT_EQ(cell(b, 30.25, y).cls, core::CellClass::kGround) << "the floor below, y = " << y;
+  }
+  for (const double x : {12.25, 16.25, 20.25}) {
+    EXPECT_NE(cell(b, x, 7.25).cls, core::CellClass::kGround) << "the berm's face above its toe, x = " << x;
+  }
+  EXPECT_GE(b->stats().cells_crest, 30U);  // the row along the crest, 16 m long
+  EXPECT_EQ(b->stats().cells_scraps, 0U);
+}
+
+// Far out the floor is seen in scraps: a cell here and there, beyond the regions' connection
+// radius and too sparse for a plane. A scrap at the level of the ground a few metres off is
+// ground; one standing well above it (an object's top), one with terrain rising beside it, and
+// one farther than scrap_radius from any ground are not taken.
+TEST(MapBuilder, FarScrapsAtTheLevelOfTheGroundNearThemAreGround) {
+  Pts pts;
+  surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float) { return 0.01F * x; });  // 1 % grade
+  auto scrap = [&](float x, float y, float z) { surface(pts, x, x + 0.2F, y, y + 0.2F, 0.1F, [z](float, float) { return z; }); };
+  scrap(33.1F, -6.9F, 0.36F);  // 3 m past the ground's edge, on its grade
+  scrap(34.1F, 3.1F, 0.40F);   // 4 m past it
+  scrap(33.1F, 6.1F, 1.2F);    // an object's top 3 m out
+  scrap(34.1F, -2.9F, 0.33F);  // at the ground's level, with a rise of 1 m next to it
+  scrap(34.6F, -2.9F, 1.33F);
+  scrap(40.1F, 0.1F, 0.40F);   // 10 m out: nothing to judge it by
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  EXPECT_EQ(cell(b, 33.25, -6.75).cls, core::CellClass::kGround) << "scrap 3 m out";
+  EXPECT_EQ(cell(b, 34.25, 3.25).cls, core::CellClass::kGround) << "scrap 4 m out";
+  EXPECT_NE(cell(b, 33.25, 6.25).cls, core::CellClass::kGround) << "an object's top";
+  EXPECT_NE(cell(b, 34.25, -2.75).cls, core::CellClass::kGround) << "a scrap at a rise's foot";
+  EXPECT_NE(cell(b, 40.25, 0.25).cls, core::CellClass::kGround) << "a scrap 10 m from any ground";
+  EXPECT_EQ(b->stats().cells_scraps, 2U);
+  EXPECT_EQ(b->stats().cells_crest, 0U);
 }
 
 }  // namespace

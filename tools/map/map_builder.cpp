@@ -124,6 +124,7 @@ struct MapBuilder::Impl {
   void slopes();
   void regions();
   void ledges();
+  void extend_ground();
   void label_points();
   void cell_layers();
   void layer(Cell& cl, float zbase);
@@ -461,6 +462,62 @@ void MapBuilder::Impl::ledges() {
       }
       ++stats.ledges;
     }
+  }
+}
+
+void MapBuilder::Impl::extend_ground() {
+  // Two kinds of ground the region test misses. Both are level cells (their points within a step)
+  // with no terrain rising within two cells (a berm's or a wall's toe, an object's foot), and both
+  // are judged against the regions as they stand, so one new cell does not pull in the next.
+  // - Far ground seen in scraps: a cell or a few with nothing higher or lower near them, too sparse
+  //   to join a region (beyond its connection radius) or to measure a plane on. It is ground when
+  //   it lies at the level of accepted ground within scrap_radius, the step allowed growing with
+  //   the distance as a grade would; an object's top or a berm crest stands above it.
+  // - The last row before a crest: the 3x3 plane through the face falling away below tilts it past
+  //   the slope limit, yet it is level with the ground next to it.
+  const auto reach = static_cast<int>(std::ceil(config.scrap_radius / config.cell));
+  struct Join {
+    std::uint32_t cell, ground;  // the cell, and the ground cell it joins
+    bool crest;
+  };
+  std::vector<Join> joins;
+  for (std::uint32_t k = 0; k < cells.size(); ++k) {
+    const Cell& cl = cells[k];
+    if (cl.ground_region || cl.pts.empty() || cl.zhigh - cl.zlow >= config.max_step) continue;
+    bool up = false, down = false;
+    for (int dy = -2; dy <= 2 && !up; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+        if (nb == nullptr) continue;
+        up = up || nb->zlow > cl.zlow + config.max_step;
+        down = down || nb->zlow < cl.zlow - config.max_step;
+      }
+    }
+    if (up) continue;
+    const int r = down ? 1 : reach;  // a fall nearby: only the crest row beside the ground
+    std::uint32_t best = ~0U;
+    double best_d = std::numeric_limits<double>::max();
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx) {
+        auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
+        if (it == cell_index.end() || !cells[it->second].ground_region) continue;
+        const double d = config.cell * std::hypot(dx, dy);
+        if (d < best_d && d <= config.scrap_radius) {
+          best_d = d;
+          best = it->second;
+        }
+      }
+    }
+    if (best == ~0U) continue;
+    const double allowed = config.max_step + (down ? 0.0 : best_d * config.scrap_grade);
+    if (std::abs(cells[best].zlow - cl.zlow) < allowed) joins.push_back({k, best, down});
+  }
+  for (const Join& j : joins) {
+    Cell& cl = cells[j.cell];
+    cl.ground_region = true;
+    cl.ledge = cells[j.ground].ledge;
+    cl.region = cells[j.ground].region;
+    ++(j.crest ? stats.cells_crest : stats.cells_scraps);
   }
 }
 
@@ -826,6 +883,7 @@ void MapBuilder::finish() {
   s.slopes();
   s.regions();
   s.ledges();
+  s.extend_ground();
   s.label_points();
   s.cell_layers();
   s.boundaries();

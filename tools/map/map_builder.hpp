@@ -37,6 +37,8 @@ struct BuildConfig {
   float min_region_width = 1.0F;    ///< flat strips narrower than this (berm crests) are not ground
   float min_region_area = 250.0F;   ///< flat regions off the survey route need this area, m²...
   float min_foot_area = 4.0F;       ///< ...or this much at the foot of rising terrain (benches, setbacks)
+  float scrap_radius = 6.0F;        ///< level scraps of far ground join accepted ground this near...
+  float scrap_grade = 0.10F;        ///< ...within max_step plus this rise per metre (the steepest road grade)
   // Boundaries and holes.
   float boundary_rise = 0.30F;      ///< a neighbour this much higher makes a ground cell a road edge
   float fill_radius = 4.0F;         ///< ground planes are interpolated into enclosed holes this wide
@@ -50,6 +52,8 @@ struct BuildStats {
   std::uint64_t cells_boundary = 0, boundary_points = 0, tiles = 0;
   std::uint64_t ledges = 0;  ///< narrow level strips between a rise and a fall taken as ground
   std::uint64_t cells_refilled = 0;  ///< enclosed cells whose own top lies at the ground's level
+  std::uint64_t cells_scraps = 0;    ///< lone level cells of far ground at the level of ground near them
+  std::uint64_t cells_crest = 0;     ///< level cells before a crest, level with the ground beside them
   std::uint64_t packets_without_pose = 0, frames_without_pose = 0;
 };
 

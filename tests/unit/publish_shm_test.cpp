@@ -1,6 +1,7 @@
 // Shared memory: round trip, OK / NO_NEW_FRAME / STALE / WRITER_RESTARTED / NOT_AVAILABLE, a
 // killed writer, no torn frame under concurrent writes, a stopped reader process that cannot slow
 // the writer, and the standard-library Python reader.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mman.h>
@@ -19,6 +20,7 @@
 
 #include "pitseg/drivers/publish/shm_reader.hpp"
 #include "pitseg/drivers/publish/shm_writer.hpp"
+#include "pitseg/drivers/publish/wire.h"
 
 namespace pitseg::drivers::publish {
 namespace {
@@ -176,6 +178,36 @@ TEST(Shm, NewWriterIsReportedRestarted) {
   EXPECT_TRUE(check_frame(c));
   a.reset();  // the old writer going away must not disturb the new segment
   EXPECT_EQ(r.read_latest(c), ShmReadStatus::kNoNewFrame);
+}
+
+// A new writer marks the old segment abandoned, then unlinks the name and creates its own. A
+// reader that looks in between finds the name still holding the old segment: stale, not a
+// restart (its epoch would not change); the new segment, once there, is the restart.
+TEST(Shm, AbandonedSegmentStillUnderItsNameIsNoRestartYet) {
+  const std::string name = unique_name("abandon");
+  Unlink u{name};
+  ShmReader r(name, 10s);
+  ShmFrameCopy c;
+  Pattern p(64);
+  auto a = std::make_unique<ShmWriter>(ShmWriterConfig{name, 2, 64, 0600});
+  a->publish(p.frame(1), 0, mono());
+  ASSERT_EQ(r.read_latest(c), ShmReadStatus::kOk);
+  const std::uint64_t first_epoch = r.epoch();
+  {  // the new writer's first step, and no more
+    const int fd = shm_open(name.c_str(), O_RDWR, 0);
+    ASSERT_GE(fd, 0);
+    void* m = mmap(nullptr, sizeof(pitseg_shm_header), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    ASSERT_NE(m, MAP_FAILED);
+    static_cast<pitseg_shm_header*>(m)->writer_state = PITSEG_WRITER_ABANDONED;
+    munmap(m, sizeof(pitseg_shm_header));
+    close(fd);
+  }
+  EXPECT_EQ(r.read_latest(c), ShmReadStatus::kStale);
+  EXPECT_EQ(r.epoch(), first_epoch);
+  ShmWriter b({name, 2, 64, 0600});  // unlinks the name, creates the new segment
+  EXPECT_EQ(r.read_latest(c), ShmReadStatus::kWriterRestarted);
+  EXPECT_EQ(r.epoch(), b.epoch());
+  EXPECT_NE(r.epoch(), first_epoch);
 }
 
 TEST(Shm, KilledWriterIsStaleThenRestarted) {

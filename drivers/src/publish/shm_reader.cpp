@@ -141,10 +141,16 @@ struct pitseg_reader {
     const pitseg_shm_header& h = map.header();
     const std::uint32_t state = load_acquire(&h.writer_state);
     if (state == PITSEG_WRITER_ABANDONED) {
+      // The new writer marks the old segment abandoned, then unlinks the name and creates its own:
+      // in between, the name still holds this very segment. That is no restart yet.
       Mapping m;
       if (!map_segment(name, m)) {
         map.unmap();  // keep epoch: the next writer found is a restart
         return PITSEG_READ_NOT_AVAILABLE;
+      }
+      if (m.header().writer_epoch == epoch) {
+        m.unmap();
+        return PITSEG_READ_STALE;
       }
       adopt(m);
       return PITSEG_READ_WRITER_RESTARTED;

@@ -60,6 +60,7 @@ core:                                   # the 10 Hz core loop
     carry_correction_ms: 2000           # registration starved of ground points: apply the last good correction up to this old instead of falling back (0: never)
     continue_sector_deg: 0.5            # off-map points past extrapolation's reach: the live scan carries the ground on per azimuth sector this wide (0: off)
     continue_tolerance_m: 0.12          # that carried ground: a point this high above it (plus 2 cm per m of gap) is still ground
+    continue_lateral_deg: 2.0           # that carried ground: a sector left without it (behind an occluder) takes it from the sectors this many degrees either side (0: off)
     background_k: 3.0                   # non-ground beyond k sigma of the cell's ground height
     frozen: false                       # never update the map's Gaussians online
     update_rate: 0.01                   # online update rate p per cell and frame (paper eq. 11)

@@ -76,6 +76,10 @@ struct Segmenter::Impl {
     walk.reserve(kMaxPointsPerFrame);
     walk_open.resize(kMaxPointsPerFrame);
     sector_open.resize(kMaxSectors);
+    sector_near.resize(kMaxSectors);
+    sector_begin.resize(kMaxSectors);
+    sector_end.resize(kMaxSectors);
+    lateral.reserve(kMaxPointsPerFrame);
     boundary.resize(kMaxBoundary);
   }
   std::int64_t now() const noexcept { return clock != nullptr ? clock() : 0; }
@@ -113,6 +117,13 @@ struct Segmenter::Impl {
   std::vector<WalkPoint> walk;  // continue_ground()'s points in sector and range order
   std::vector<std::uint8_t> walk_open;  // per point: off the map, unclassified, to be walked
   std::vector<float> sector_open;       // per sector: the nearest open point's range (inf: none)
+  std::vector<float> sector_near;       // per sector: the nearest open range within the lateral reach
+  std::vector<std::uint32_t> sector_begin, sector_end;  // per sector: its run in walk (empty: equal)
+  struct LateralCall {
+    std::uint32_t i;
+    float d, tol;  // height above the neighbours' ground, and the tolerance it is judged with
+  };
+  std::vector<LateralCall> lateral;  // continue_ground()'s calls from the neighbouring sectors
   std::vector<PendingUpdate> pending_updates;  // online map updates, applied after the frame's obstacles are known
 
   /// Levels the frame's points for the map-free segmenter: the nav's roll and pitch taken out
@@ -697,6 +708,18 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       s.walk_open[i] = 1;
     }
     if (!std::isfinite(r_open)) return;
+    // Ground points are walked in the sectors beside open ones too: the lateral pass reads them.
+    const float lateral_rad = std::max(config_.continue_lateral_deg, 0.0F) * static_cast<float>(kDeg);
+    const auto reach = static_cast<std::ptrdiff_t>(std::floor(lateral_rad * per_rad));
+    const auto nsec = static_cast<std::ptrdiff_t>(std::min(sectors, s.sector_open.size()));
+    for (std::ptrdiff_t c = 0; c < nsec; ++c) {
+      float near = s.sector_open[static_cast<std::size_t>(c)];
+      for (std::ptrdiff_t k = -reach; k <= reach; ++k) {
+        const std::ptrdiff_t o = ((c + k) % nsec + nsec) % nsec;  // the sectors wrap around at ±180°
+        near = std::min(near, s.sector_open[static_cast<std::size_t>(o)]);
+      }
+      s.sector_near[static_cast<std::size_t>(c)] = near;
+    }
     s.walk.clear();
     for (std::size_t j = 0; j < n; ++j) {
       const auto i = static_cast<std::uint32_t>(j);
@@ -705,7 +728,8 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const float r = std::sqrt(dx * dx + dy * dy);
       if (r < r_open - lookback) continue;
       const std::size_t sec = sector_of(dx, dy);
-      if (sec >= s.sector_open.size() || r < s.sector_open[sec] - lookback) continue;
+      if (sec >= s.sector_open.size()) continue;
+      if (r < (s.walk_open[i] != 0 ? s.sector_open[sec] : s.sector_near[sec]) - lookback) continue;
       std::uint32_t rbits = 0;  // r >= 0: its bits order as its value does
       std::memcpy(&rbits, &r, sizeof rbits);
       s.walk.push_back({(static_cast<std::uint64_t>(sec) << 32U) | rbits, i, r});
@@ -715,69 +739,126 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     std::sort(s.walk.begin(), s.walk.end(), [](const Impl::WalkPoint& a, const Impl::WalkPoint& b) { return a.key < b.key; });
     const float tol0 = config_.continue_tolerance, tol_per_m = config_.continue_grade_change;
     const float max_grade = config_.fallback.max_grade;
-    for (std::size_t b = 0; b < s.walk.size();) {
-      const std::uint64_t sector = s.walk[b].key >> 32U;
-      std::size_t e = b;
-      while (e < s.walk.size() && s.walk[e].key >> 32U == sector) ++e;
-      // The surface: a line z(r) fitted to the sector's ground points so far, each weighted by
-      // exp(-(r_now - r_i) / memory) (it follows a grade change), its grade drawn towards the last
-      // estimate by a prior worth a point spread of 1 m (points of one scan line do not set it).
-      // Sums about the sector's first ground point (r00, z00).
-      float r00 = 0.0F, z00 = 0.0F, g = 0.0F;
-      double sw = 0.0, sr = 0.0, szs = 0.0, srr = 0.0, srz = 0.0;  // double: a variance of centimetres over 100 m
-      float r_last = 0.0F;  // the last ground point's range
-      bool have = false;
-      for (std::size_t k = b; k < e; ++k) {
-        const std::uint32_t i = s.walk[k].i;
-        const float r = s.walk[k].r, z = s.mz[i];
-        const bool ground = label_class(labels[i]) == LabelClass::kGround;
-        if (!have) {
-          if (!ground) continue;  // nothing to carry yet
-          r00 = r_last = r;
-          z00 = z;
-          sw = 1.0;
-          have = true;
-          continue;
-        }
-        const float gap = r - r_last;
-        const float tol = tol0 + tol_per_m * gap;
-        if (tol > bg.max_threshold) break;  // the rest of the sector lies farther still
-        const double rm = sr / sw, zm = szs / sw;
-        const double vrr = srr / sw - rm * rm, vrz = srz / sw - rm * zm;
-        const double gd = static_cast<double>(g);
-        const auto g_now = static_cast<float>(
-            std::clamp((sw * vrz + gd) / (sw * std::max(vrr, 0.0) + 1.0), -static_cast<double>(max_grade),
-                       static_cast<double>(max_grade)));
-        const float d = z - z00 - static_cast<float>(zm + static_cast<double>(g_now) * (static_cast<double>(r - r00) - rm));
-        // Ground within the tolerance above the line; well below it: a drop, not labelled. The
-        // ground points labelled before (the map's, extrapolation's) all carry the line.
-        const bool fits = d >= -2.0F * tol && d <= tol;
-        if (!ground) {
-          if (d < -2.0F * tol) continue;
-          label_off_map(i, fits);
-          // Obstacle completion as on the map: a rock's low part fits the surface, but stands
-          // out from it next to the rock's clearly non-ground part.
-          const CellRef own = map_at.cell(s.mx[i], s.my[i]);
-          if (own.loaded()) {
-            if (!fits && d > 0.0F) {
-              mark_obstacle(own.rt(), s.frame_counter, d > tol + bg.obstacle_margin);
-            } else if (fits && d > 0.5F * tol) {
-              s.low_idx.push_back(i);
+    auto walk_sectors = [&] {
+      for (std::size_t b = 0; b < s.walk.size();) {
+        const std::uint64_t sector = s.walk[b].key >> 32U;
+        std::size_t e = b;
+        while (e < s.walk.size() && s.walk[e].key >> 32U == sector) ++e;
+        // The surface: a line z(r) fitted to the sector's ground points so far, each weighted by
+        // exp(-(r_now - r_i) / memory) (it follows a grade change), its grade drawn towards the last
+        // estimate by a prior worth a point spread of 1 m (points of one scan line do not set it).
+        // Sums about the sector's first ground point (r00, z00).
+        float r00 = 0.0F, z00 = 0.0F, g = 0.0F;
+        double sw = 0.0, sr = 0.0, szs = 0.0, srr = 0.0, srz = 0.0;  // double: a variance of centimetres over 100 m
+        float r_last = 0.0F;  // the last ground point's range
+        bool have = false;
+        for (std::size_t k = b; k < e; ++k) {
+          const std::uint32_t i = s.walk[k].i;
+          const float r = s.walk[k].r, z = s.mz[i];
+          const bool ground = label_class(labels[i]) == LabelClass::kGround;
+          if (!have) {
+            if (!ground) continue;  // nothing to carry yet
+            r00 = r_last = r;
+            z00 = z;
+            sw = 1.0;
+            have = true;
+            continue;
+          }
+          const float gap = r - r_last;
+          const float tol = tol0 + tol_per_m * gap;
+          if (tol > bg.max_threshold) break;  // the rest of the sector lies farther still
+          const double rm = sr / sw, zm = szs / sw;
+          const double vrr = srr / sw - rm * rm, vrz = srz / sw - rm * zm;
+          const double gd = static_cast<double>(g);
+          const auto g_now = static_cast<float>(
+              std::clamp((sw * vrz + gd) / (sw * std::max(vrr, 0.0) + 1.0), -static_cast<double>(max_grade),
+                         static_cast<double>(max_grade)));
+          const float d = z - z00 - static_cast<float>(zm + static_cast<double>(g_now) * (static_cast<double>(r - r00) - rm));
+          // Ground within the tolerance above the line; well below it: a drop, not labelled. The
+          // ground points labelled before (the map's, extrapolation's) all carry the line.
+          const bool fits = d >= -2.0F * tol && d <= tol;
+          if (!ground) {
+            // Labelled on an earlier run of the walk, or left below: as it was.
+            if (d < -2.0F * tol || label_class(labels[i]) != LabelClass::kUnclassified) continue;
+            label_off_map(i, fits);
+            // Obstacle completion as on the map: a rock's low part fits the surface, but stands
+            // out from it next to the rock's clearly non-ground part.
+            const CellRef own = map_at.cell(s.mx[i], s.my[i]);
+            if (own.loaded()) {
+              if (!fits && d > 0.0F) {
+                mark_obstacle(own.rt(), s.frame_counter, d > tol + bg.obstacle_margin);
+              } else if (fits && d > 0.5F * tol) {
+                s.low_idx.push_back(i);
+              }
             }
           }
+          if (!fits && !ground) continue;
+          g = g_now;  // the prior moves with the sums only
+          const double decay = std::exp(-static_cast<double>(r - r_last) / static_cast<double>(memory));
+          const auto rq = static_cast<double>(r - r00), zq = static_cast<double>(z - z00);
+          sw = sw * decay + 1.0;
+          sr = sr * decay + rq;
+          szs = szs * decay + zq;
+          srr = srr * decay + rq * rq;
+          srz = srz * decay + rq * zq;
+          r_last = r;
         }
-        if (!fits && !ground) continue;
-        g = g_now;  // the prior moves with the sums only
-        const double decay = std::exp(-static_cast<double>(r - r_last) / static_cast<double>(memory));
-        const auto rq = static_cast<double>(r - r00), zq = static_cast<double>(z - z00);
-        sw = sw * decay + 1.0;
-        sr = sr * decay + rq;
-        szs = szs * decay + zq;
-        srr = srr * decay + rq * rq;
-        srz = srz * decay + rq * zq;
-        r_last = r;
+        b = e;
       }
-      b = e;
+    };
+    walk_sectors();
+    // Sectors whose walk found no ground to start from (the first open points lie behind an
+    // occluder, or past everything labelled) or broke off at a gap: an open point still
+    // unclassified is judged against the ground points of the sectors beside it, within
+    // continue_lateral_deg and continue_memory in range (at least two, their mean height). The
+    // calls are made first and applied after, so one does not feed the next; then the walk runs
+    // again from the new ground points.
+    if (reach > 0) {
+      std::fill_n(s.sector_begin.begin(), nsec, 0U);
+      std::fill_n(s.sector_end.begin(), nsec, 0U);
+      for (std::size_t k = 0; k < s.walk.size();) {
+        const std::size_t sec = s.walk[k].key >> 32U;
+        std::size_t e = k;
+        while (e < s.walk.size() && (s.walk[e].key >> 32U) == sec) ++e;
+        s.sector_begin[sec] = static_cast<std::uint32_t>(k);
+        s.sector_end[sec] = static_cast<std::uint32_t>(e);
+        k = e;
+      }
+      const float sector_rad = 1.0F / per_rad;
+      s.lateral.clear();
+      for (const Impl::WalkPoint& w : s.walk) {
+        if (label_class(labels[w.i]) != LabelClass::kUnclassified) continue;
+        const auto sec = static_cast<std::ptrdiff_t>(w.key >> 32U);
+        double zsum = 0.0, sd = 0.0;
+        int cnt = 0;
+        for (std::ptrdiff_t k = -reach; k <= reach; ++k) {
+          if (k == 0) continue;
+          const auto o = static_cast<std::size_t>(((sec + k) % nsec + nsec) % nsec);
+          const auto first = s.walk.begin() + s.sector_begin[o], last = s.walk.begin() + s.sector_end[o];
+          auto it = std::lower_bound(first, last, w.r - memory,
+                                     [](const Impl::WalkPoint& a, float r) { return a.r < r; });
+          const float across = w.r * sector_rad * static_cast<float>(std::abs(k));
+          for (; it != last && it->r <= w.r + memory; ++it) {
+            if (label_class(labels[it->i]) != LabelClass::kGround) continue;
+            zsum += static_cast<double>(s.mz[it->i]);
+            sd += static_cast<double>(std::hypot(it->r - w.r, across));
+            ++cnt;
+          }
+        }
+        if (cnt < 2) continue;
+        const auto mean_dist = static_cast<float>(sd / cnt);
+        const float tol = tol0 + tol_per_m * mean_dist;
+        if (tol > bg.max_threshold) continue;
+        s.lateral.push_back({w.i, s.mz[w.i] - static_cast<float>(zsum / cnt), tol});
+      }
+      for (const Impl::LateralCall& c : s.lateral) {
+        if (c.d < -2.0F * c.tol) continue;  // below the ground beside it: a drop, not labelled
+        const bool fits = c.d <= c.tol;
+        label_off_map(c.i, fits);
+        const CellRef own = map_at.cell(s.mx[c.i], s.my[c.i]);
+        if (own.loaded() && !fits) mark_obstacle(own.rt(), s.frame_counter, c.d > c.tol + bg.obstacle_margin);
+      }
+      if (!s.lateral.empty()) walk_sectors();
     }
     complete_obstacles();
   };

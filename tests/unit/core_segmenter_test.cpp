@@ -476,6 +476,67 @@ TEST(Segmenter, RoadRunningOnPastTheMapIsCarriedAlongTheLiveScan) {
               on.road, on.road_ground, on.road_nonground, without.road_ground, on.high, on.rock_high, on.high_ground);
 }
 
+// Past the map's end a box stands on the road (14 m past the edge, 25 m from the lidar): the
+// sectors through it see the map's ground, the box, then its long shadow, and the road behind
+// that 44 m and more out. Nothing labelled ground lies within the walk's reach before those
+// points, so their own sectors carry nothing; the sectors beside the box carry the road on, and
+// the road behind the box takes its ground from them. The box itself and everything 0.3 m above
+// the road stay non-ground.
+TEST(Segmenter, RoadBehindAnOccluderPastTheMapTakesTheGroundOfTheSectorsBeside) {
+  constexpr double kEdge = 35.0, kBox = 49.0;
+  Scene sc(20.0, kEdge, kBox, 2.0);
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  const Eigen::Vector3d o = map_from_lidar.translation();
+  struct Tally {
+    std::size_t behind = 0, behind_ground = 0, behind_unclassified = 0, high = 0, high_ground = 0;
+  };
+  auto run = [&](const SegmenterConfig& c, FrameReport& r) {
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(c, sc.rig, &map);
+    r = seg.segment(sc.frame.view(), sc.nav(sc.true_vehicle), sc.labels);
+    Tally t;
+    for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+      if (sc.truth[i] == 0) continue;
+      const Eigen::Vector3d p =
+          map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+      const LabelClass lc = label_class(sc.labels[i]);
+      // Beyond extrapolation's reach (the berms' toes just past the edge are its business).
+      if (p.x() > kEdge + 14.0 && sc.truth[i] == 2 && p.z() - sc.road.road_z(p.x(), p.y()) > 0.3) {
+        ++t.high;
+        t.high_ground += lc == LabelClass::kGround ? 1 : 0;
+      }
+      // Road in the box's shadow: the line of sight crosses the box's footprint.
+      if (sc.truth[i] != 1 || sc.in_road[i] == 0 || p.x() < kBox + 2.0) continue;
+      const double y_at_box = o.y() + (p.y() - o.y()) * (kBox - o.x()) / (p.x() - o.x());
+      if (std::abs(y_at_box) > 0.9) continue;
+      ++t.behind;
+      t.behind_ground += lc == LabelClass::kGround ? 1 : 0;
+      t.behind_unclassified += lc == LabelClass::kUnclassified ? 1 : 0;
+    }
+    return t;
+  };
+  SegmenterConfig cfg;
+  cfg.fallback_min_uncovered = 2.0F;  // never the fallback: this test is about the map's edge
+  FrameReport r;
+  const Tally on = run(cfg, r);
+  ASSERT_EQ(r.fallback, FallbackReason::kNone);
+  EXPECT_EQ(r.ground + r.nonground + r.unclassified, r.valid);
+  ASSERT_GT(on.behind, 30U);
+  ASSERT_GT(on.high, 100U);
+  EXPECT_GE(double(on.behind_ground), 0.8 * double(on.behind)) << on.behind_ground << " of " << on.behind;
+  EXPECT_EQ(on.behind_ground + on.behind_unclassified, on.behind) << "none of that road non-ground";
+  EXPECT_EQ(on.high_ground, 0U) << "of " << on.high << " points 0.3 m+ above the road";
+  SegmenterConfig off = cfg;
+  off.continue_lateral_deg = 0.0F;
+  const Tally without = run(off, r);
+  EXPECT_GE(double(without.behind_unclassified), 0.9 * double(without.behind))
+      << without.behind_unclassified << " of " << without.behind;
+  std::printf("road behind the box past the map: %zu points, ground %zu, unclassified %zu (without the sectors beside: %zu, "
+              "unclassified %zu); 0.3 m+ above the road: %zu points, ground %zu (without: %zu)\n",
+              on.behind, on.behind_ground, on.behind_unclassified, without.behind_ground, without.behind_unclassified, on.high,
+              on.high_ground, without.high_ground);
+}
+
 // Segments the scene with cfg on a fresh map, then calls visit(i, p, ground) for every point with
 // a truth (p in the map frame, ground: labelled ground).
 template <typename Visit>

@@ -90,14 +90,18 @@ TEST(DaemonConfig, FallbackSharesReachTheCore) {
 TEST(DaemonConfig, MapEdgeSettingsReachTheCore) {
   const LoadedConfig c = parse_daemon_config(
       "core:\n  segmenter:\n    continue_sector_deg: 1.5\n    continue_tolerance_m: 0.2\n"
-      "    carry_correction_ms: 700\n", "t.yaml");
+      "    carry_correction_ms: 700\n    continue_lateral_deg: 3.5\n", "t.yaml");
   const core::SegmenterConfig s = to_segmenter_config(c.config.core.segmenter);
   EXPECT_EQ(s.continue_sector_deg, 1.5F);
+  EXPECT_EQ(s.continue_lateral_deg, 3.5F);
   EXPECT_EQ(s.continue_tolerance, 0.2F);
   EXPECT_EQ(s.carry_correction_us, 700'000);
   const core::SegmenterConfig d = to_segmenter_config(parse_daemon_config("", "t.yaml").config.core.segmenter);
   EXPECT_EQ(d.continue_sector_deg, core::SegmenterConfig{}.continue_sector_deg);
+  EXPECT_EQ(d.continue_lateral_deg, core::SegmenterConfig{}.continue_lateral_deg);
   EXPECT_THROW((void)parse_daemon_config("core:\n  segmenter:\n    continue_sector_deg: 20\n", "t.yaml"),
+               std::exception);
+  EXPECT_THROW((void)parse_daemon_config("core:\n  segmenter:\n    continue_lateral_deg: -1\n", "t.yaml"),
                std::exception);
 }
 

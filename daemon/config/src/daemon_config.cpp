@@ -385,6 +385,9 @@ const std::vector<Field>& fields() {
     v.push_back(real_field<float>("core.segmenter.continue_tolerance_m",
                                   "that carried ground: a point this high above it (plus 2 cm per m of gap) is still ground",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_tolerance_m; }, 0.01, 0.4));
+    v.push_back(real_field<float>("core.segmenter.continue_lateral_deg",
+                                  "that carried ground: a sector left without it (behind an occluder) takes it from the sectors this many degrees either side (0: off)",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.continue_lateral_deg; }, 0.0, 10.0));
     v.push_back(real_field<float>("core.segmenter.background_k", "non-ground beyond k sigma of the cell's ground height",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.background_k; }, 0.5, 50.0));
     v.push_back(bool_field("core.segmenter.frozen", "never update the map's Gaussians online",
@@ -705,6 +708,7 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.continue_sector_deg = s.continue_sector_deg;
   c.carry_correction_us = std::int64_t{s.carry_correction_ms} * 1000;
   c.continue_tolerance = s.continue_tolerance_m;
+  c.continue_lateral_deg = s.continue_lateral_deg;
   c.background.k = s.background_k;
   c.background.frozen = s.frozen;
   c.background.update_rate = s.update_rate;

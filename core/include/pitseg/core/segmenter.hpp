@@ -133,6 +133,9 @@ struct SegmenterConfig {
   float continue_tolerance = 0.12F;      ///< m: two points' noise and the road's roughness, 3σ (< max_threshold)
   float continue_grade_change = 0.02F;   ///< m per m of gap: the grade may change that much
   float continue_memory = 3.0F;          ///< m of range over which the line forgets a point
+  /// Degrees either side within which a sector left without ground (behind an occluder, past a
+  /// gap) takes its ground from the sectors beside it; 0: off.
+  float continue_lateral_deg = 2.0F;
   /// Tiles prefetch_map() loads at most per call (between frames; ~1 ms each: two stay well within
   /// the daemon's 20 ms tick tolerance).
   std::size_t map_prefetch_tiles = 2;

@@ -80,6 +80,7 @@ struct SegmenterSettings {
   float continue_sector_deg = core::SegmenterConfig{}.continue_sector_deg;
   int carry_correction_ms = static_cast<int>(core::SegmenterConfig{}.carry_correction_us / 1000);
   float continue_tolerance_m = core::SegmenterConfig{}.continue_tolerance;
+  float continue_lateral_deg = core::SegmenterConfig{}.continue_lateral_deg;
   float background_k = core::SegmenterConfig{}.background.k;
   bool frozen = core::SegmenterConfig{}.background.frozen;
   float update_rate = core::SegmenterConfig{}.background.update_rate;

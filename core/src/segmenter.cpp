@@ -29,6 +29,9 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::size_t kMaxBoundary = 40'000;
 // continue_ground()'s azimuth sectors at most (its sectors are 0.05° wide or wider).
 constexpr std::size_t kMaxSectors = 7'201;
+// continue_ground()'s lateral pass reads at most this many walk entries on either side of a
+// point's range in each sector beside it.
+constexpr std::ptrdiff_t kLateralScan = 8;
 // A sensor-frame coordinate this large (or NaN/Inf) is garbage, not a lidar return (the M1
 // reaches 200 m): such points are invalid, which keeps every later cell index in range.
 constexpr float kMaxPointCoordinate = 10'000.0F;
@@ -835,15 +838,19 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           if (k == 0) continue;
           const auto o = static_cast<std::size_t>(((sec + k) % nsec + nsec) % nsec);
           const auto first = s.walk.begin() + s.sector_begin[o], last = s.walk.begin() + s.sector_end[o];
-          auto it = std::lower_bound(first, last, w.r - memory,
-                                     [](const Impl::WalkPoint& a, float r) { return a.r < r; });
+          const auto at = std::lower_bound(first, last, w.r,
+                                           [](const Impl::WalkPoint& a, float r) { return a.r < r; });
           const float across = w.r * sector_rad * static_cast<float>(std::abs(k));
-          for (; it != last && it->r <= w.r + memory; ++it) {
-            if (label_class(labels[it->i]) != LabelClass::kGround) continue;
-            zsum += static_cast<double>(s.mz[it->i]);
-            sd += static_cast<double>(std::hypot(it->r - w.r, across));
+          auto take = [&](const Impl::WalkPoint& e2) {
+            if (label_class(labels[e2.i]) != LabelClass::kGround) return;
+            zsum += static_cast<double>(s.mz[e2.i]);
+            sd += static_cast<double>(std::hypot(e2.r - w.r, across));
             ++cnt;
-          }
+          };
+          // The kLateralScan entries nearest in range on either side, within continue_memory
+          // (bounded work where a sector is dense).
+          for (auto it = at; it != last && it - at < kLateralScan && it->r <= w.r + memory; ++it) take(*it);
+          for (auto it = at; it != first && at - it < kLateralScan && (it - 1)->r >= w.r - memory;) take(*--it);
         }
         if (cnt < 2) continue;
         const auto mean_dist = static_cast<float>(sd / cnt);

@@ -474,7 +474,8 @@ void MapBuilder::Impl::extend_ground() {
   //   it lies at the level of accepted ground within scrap_radius, the step allowed growing with
   //   the distance as a grade would; an object's top or a berm crest stands above it.
   // - The last row before a crest: the 3x3 plane through the face falling away below tilts it past
-  //   the slope limit, yet it is level with the ground next to it.
+  //   the slope limit, yet it is level (within the ground band) with two or more ground cells
+  //   next to it. A low object's top, under max_step tall, has only its flanks next to it.
   const auto reach = static_cast<int>(std::ceil(config.scrap_radius / config.cell));
   struct Join {
     std::uint32_t cell, ground;  // the cell, and the ground cell it joins
@@ -509,8 +510,21 @@ void MapBuilder::Impl::extend_ground() {
       }
     }
     if (best == ~0U) continue;
-    const double allowed = config.max_step + (down ? 0.0 : best_d * config.scrap_grade);
-    if (std::abs(cells[best].zlow - cl.zlow) < allowed) joins.push_back({k, best, down});
+    if (down) {
+      // The crest row lies within the ground band of the ground beside it, on two cells of it at
+      // least (the floor side). A low object's top (a rock, a cone) stands on its own flanks.
+      int level = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+          level += nb != nullptr && nb->ground_region && std::abs(nb->zlow - cl.zlow) <= config.ground_band ? 1 : 0;
+        }
+      }
+      if (level >= 2) joins.push_back({k, best, true});
+      continue;
+    }
+    const double allowed = config.max_step + best_d * config.scrap_grade;
+    if (std::abs(cells[best].zlow - cl.zlow) < allowed) joins.push_back({k, best, false});
   }
   for (const Join& j : joins) {
     Cell& cl = cells[j.cell];

@@ -742,6 +742,20 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     std::sort(s.walk.begin(), s.walk.end(), [](const Impl::WalkPoint& a, const Impl::WalkPoint& b) { return a.key < b.key; });
     const float tol0 = config_.continue_tolerance, tol_per_m = config_.continue_grade_change;
     const float max_grade = config_.fallback.max_grade;
+    // An open point d above the surface (not more than 2 tol below it): ground within tol, else
+    // non-ground. Obstacle completion as on the map: a rock's low part fits the surface, but
+    // stands out from it next to the rock's clearly non-ground part (low: listed as a candidate).
+    auto label_walked = [&](std::uint32_t i, float d, float tol, bool low) {
+      const bool fits = d <= tol;
+      label_off_map(i, fits);
+      const CellRef own = map_at.cell(s.mx[i], s.my[i]);
+      if (!own.loaded()) return;
+      if (!fits) {
+        mark_obstacle(own.rt(), s.frame_counter, d > tol + bg.obstacle_margin);
+      } else if (low && d > 0.5F * tol) {
+        s.low_idx.push_back(i);
+      }
+    };
     auto walk_sectors = [&] {
       for (std::size_t b = 0; b < s.walk.size();) {
         const std::uint64_t sector = s.walk[b].key >> 32U;
@@ -783,17 +797,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           if (!ground) {
             // Labelled on an earlier run of the walk, or left below: as it was.
             if (d < -2.0F * tol || label_class(labels[i]) != LabelClass::kUnclassified) continue;
-            label_off_map(i, fits);
-            // Obstacle completion as on the map: a rock's low part fits the surface, but stands
-            // out from it next to the rock's clearly non-ground part.
-            const CellRef own = map_at.cell(s.mx[i], s.my[i]);
-            if (own.loaded()) {
-              if (!fits && d > 0.0F) {
-                mark_obstacle(own.rt(), s.frame_counter, d > tol + bg.obstacle_margin);
-              } else if (fits && d > 0.5F * tol) {
-                s.low_idx.push_back(i);
-              }
-            }
+            label_walked(i, d, tol, true);
           }
           if (!fits && !ground) continue;
           g = g_now;  // the prior moves with the sums only
@@ -860,10 +864,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       }
       for (const Impl::LateralCall& c : s.lateral) {
         if (c.d < -2.0F * c.tol) continue;  // below the ground beside it: a drop, not labelled
-        const bool fits = c.d <= c.tol;
-        label_off_map(c.i, fits);
-        const CellRef own = map_at.cell(s.mx[c.i], s.my[c.i]);
-        if (own.loaded() && !fits) mark_obstacle(own.rt(), s.frame_counter, c.d > c.tol + bg.obstacle_margin);
+        label_walked(c.i, c.d, c.tol, false);
       }
       if (!s.lateral.empty()) walk_sectors();
     }

@@ -484,7 +484,7 @@ void MapBuilder::Impl::extend_ground() {
   std::vector<Join> joins;
   for (std::uint32_t k = 0; k < cells.size(); ++k) {
     const Cell& cl = cells[k];
-    if (cl.ground_region || cl.pts.empty() || cl.zhigh - cl.zlow >= config.max_step) continue;
+    if (cl.ground_region || cl.zhigh - cl.zlow >= config.max_step) continue;  // every cell has points
     bool up = false, down = false;
     for (int dy = -2; dy <= 2 && !up; ++dy) {
       for (int dx = -2; dx <= 2; ++dx) {

@@ -71,6 +71,7 @@ core:                                   # the 10 Hz core loop
     roi_behind_m: 10.0                  # ROI window behind the vehicle, m
     roi_side_m: 50.0                    # ROI window to each side, m
     roi_close_radius_m: 2.5             # berm gaps up to about 2x this wide are closed before the flood fill, m (0: off)
+    roi_blind_radius_m: 25.0            # the ROI fill stops at land the map never saw, but not this close to a vehicle on such land (a survey start), m
     registration_shrink_m: 1.5          # registration stage 1 uses the ROI shrunk by this, m (paper: 1.5)
 
 output:                                 # where labels go

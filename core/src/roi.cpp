@@ -11,6 +11,8 @@ constexpr std::uint8_t kFree = 0;
 constexpr std::uint8_t kBoundary = 1;
 constexpr std::uint8_t kRegion = 2;
 constexpr std::uint8_t kClosed = 3;            // free cell the closing blocks for the fill
+constexpr std::uint8_t kUnmapped = 4;          // free cell in land the map has never seen: blocks the fill
+constexpr std::uint8_t kUnknownCentre = 0x40;  // the map knows nothing at the cell's centre (while marking)
 constexpr std::uint8_t kTouchesRegion = 0x10;  // boundary cell with a region neighbour
 constexpr std::uint8_t kSeen = 0x20;           // visited by the seed search (cleared after it)
 }  // namespace
@@ -83,7 +85,7 @@ void RoiExtractor::to_local(float mx, float my, float& lx, float& ly) const noex
 }
 
 RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double vx, double vy,
-                               double yaw) noexcept {
+                               double yaw, const RoiCoverage* coverage) noexcept {
   stats_ = RoiStats{};
   vx_ = vx;
   vy_ = vy;
@@ -127,6 +129,50 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
     }
   }
 
+  const float close = std::max(0.0F, config_.close_radius);
+
+  // Land the map has never seen blocks the fill. Past the survey's end the boundary lines stop,
+  // and the fill would run out round the berms' ends and back over the benches behind them. A
+  // cell blocks when the map knows nothing at its centre nor at its four neighbours' centres, so
+  // a hole of a metre or two in the map (a puddle that returned nothing) does not cut the road.
+  // A vehicle standing on land the map never saw is where a survey started: there the land
+  // within blind_radius of it does not block (RoiConfig::blind_radius). Anywhere else it does: a
+  // vehicle nearing the map's end would otherwise open the way round the berms' ends.
+  if (coverage != nullptr) {
+    const bool on_unmapped = !coverage->known(static_cast<float>(vx), static_cast<float>(vy));
+    const float blind2 = on_unmapped ? config_.blind_radius * config_.blind_radius : -1.0F;
+    for (int y = 0; y < ny_; ++y) {
+      for (int x = 0; x < nx_; ++x) {
+        const auto c = static_cast<std::size_t>(y * nx_ + x);
+        const float fx = x0_ + (static_cast<float>(x) + 0.5F) * config_.cell;
+        const float fy = y0_ + (static_cast<float>(y) + 0.5F) * config_.cell;
+        if (state_[c] != kFree || fx * fx + fy * fy <= blind2) continue;
+        const auto lx = static_cast<double>(fx);
+        const auto ly = static_cast<double>(fy);
+        const auto mx = static_cast<float>(vx + c_ * lx - s_ * ly);
+        const auto my = static_cast<float>(vy + s_ * lx + c_ * ly);
+        if (!coverage->known(mx, my)) state_[c] |= kUnknownCentre;
+      }
+    }
+    auto unknown = [&](int x, int y) {  // outside the window counts as unknown
+      return x < 0 || y < 0 || x >= nx_ || y >= ny_ ||
+             (state_[static_cast<std::size_t>(y * nx_ + x)] & (kUnknownCentre | 0x0F)) != kFree;
+    };
+    for (int y = 0; y < ny_; ++y) {
+      for (int x = 0; x < nx_; ++x) {
+        const auto c = static_cast<std::size_t>(y * nx_ + x);
+        if ((state_[c] & kUnknownCentre) == 0) continue;
+        if (unknown(x + 1, y) && unknown(x - 1, y) && unknown(x, y + 1) && unknown(x, y - 1)) {
+          state_[c] |= kUnmapped;  // kept apart from kFree by the flag until the flags are cleared
+        }
+      }
+    }
+    for (std::uint8_t& st : state_) {
+      if ((st & kUnknownCentre) != 0) st = (st & 0x0F) == (kFree | kUnmapped) ? kUnmapped : kFree;
+    }
+    for (const std::uint8_t st : state_) stats_.unmapped_cells += st == kUnmapped ? 1U : 0U;
+  }
+
   // Nearest boundary cell for every cell: two raster passes propagating candidates (8SSEDT-like).
   // Before the fill: the closing reads it. Each cell keeps its centre and its best distance while
   // its four candidates are tried, returning the distance once settled.
@@ -157,7 +203,6 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
   };
   // Closing, first half: a free cell within close_radius of a boundary position blocks the fill,
   // so a berm line with a gap up to about twice that is a wall to it.
-  const float close = std::max(0.0F, config_.close_radius);
   const float close2 = close * close;
   bool closing = close > 0.0F && stats_.boundary_cells > 0;
   if (stats_.boundary_cells > 0) {
@@ -176,14 +221,14 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
     }
   }
 
+  const int sx = static_cast<int>(std::floor((0.0F - x0_) * inv));
+  const int sy = static_cast<int>(std::floor((0.0F - y0_) * inv));
+  const int reach = 3 + static_cast<int>(std::ceil(close * inv));  // cells from the vehicle's
   // Seed: the nearest free cell, searched outward from the vehicle without crossing a boundary
   // line, so that a vehicle next to a berm, whose cells the closing blocks, seeds on its own side
   // of it. The vehicle sits on the corner of four cells: the search starts from those that are
   // not boundary cells (a boundary line passing the vehicle leaves these on its side), or from
   // the boundary cells when all four are, walking off them but never back onto one.
-  const int sx = static_cast<int>(std::floor((0.0F - x0_) * inv));
-  const int sy = static_cast<int>(std::floor((0.0F - y0_) * inv));
-  const int reach = 3 + static_cast<int>(std::ceil(close * inv));  // cells from the vehicle's
   int seed = -1;
   int blocked = -1;  // nearest closed cell, the seed when no free cell is near
   // visit(x, y, index) for each 4-neighbour of cell c inside the window.

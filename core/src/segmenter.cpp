@@ -315,8 +315,16 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   std::size_t nb = 0;
   if (config_.use_roi) {
     nb = s.map->boundary_near(vx, vy, config_.roi.boundary_radius, s.boundary);
+    // The fill stops where the map does: a cell the survey never saw has no class.
+    struct Coverage final : RoiCoverage {
+      const PriorMap::Lookup* at = nullptr;
+      [[nodiscard]] bool known(float mx, float my) const noexcept override {
+        return at->cell(mx, my).cell_class() != CellClass::kUnknown;
+      }
+    } coverage;
+    coverage.at = &map_at;
     rep.roi = s.roi.extract(std::span<const BoundaryPoint>(s.boundary.data(), nb), pivot.x(),
-                            pivot.y(), yaw);
+                            pivot.y(), yaw, &coverage);
     s.roi_valid = rep.roi.seeded;
   } else if (config_.use_registration && config_.registration.stage2) {
     nb = s.map->boundary_near(vx, vy, config_.roi.boundary_radius, s.boundary);

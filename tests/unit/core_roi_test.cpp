@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <span>
 #include <vector>
@@ -120,6 +121,81 @@ TEST(Roi, NoBoundaryMeansTheWholeWindow) {
   EXPECT_EQ(s.region_cells, 60U * 100U);
   EXPECT_TRUE(roi.inside(40.0F, 40.0F));
   EXPECT_TRUE(roi.inside_for_registration(40.0F, 40.0F));
+}
+
+/// A map that knows the ground for x below `end` (the survey stopped there), except in the
+/// rectangle `hole` (x0, x1, y0, y1): a puddle that returned nothing.
+class SurveyedUpTo final : public RoiCoverage {
+ public:
+  explicit SurveyedUpTo(float end, std::array<float, 4> hole = {0, 0, 0, 0}) : end_(end), hole_(hole) {}
+  [[nodiscard]] bool known(float mx, float my) const noexcept override {
+    if (mx > hole_[0] && mx < hole_[1] && my > hole_[2] && my < hole_[3]) return false;
+    return mx < end_;
+  }
+
+ private:
+  float end_;
+  std::array<float, 4> hole_;
+};
+
+TEST(Roi, TheFillStopsWhereTheMapDoes) {
+  // The survey ended 25 m ahead: the berm lines stop there, and the map knows nothing beyond. The
+  // land beside the road, behind the berms, is mapped (benches seen over them).
+  std::vector<BoundaryPoint> b;
+  for (float x = -20.0F; x <= 25.0F; x += 0.25F) {
+    b.push_back({x, 8.0F, 0.0F});
+    b.push_back({x, -8.0F, 0.0F});
+  }
+  RoiExtractor blind;
+  const RoiStats s0 = blind.extract(b, 0.0, 0.0, 0.0);
+  EXPECT_TRUE(s0.leaked_sideways);  // without the coverage: round the berms' ends, over the benches
+  EXPECT_GT(s0.area_m2(1.0F), 3000.0F);
+  EXPECT_TRUE(blind.inside(10.0F, 30.0F));
+
+  RoiExtractor roi;
+  const SurveyedUpTo map(25.0F);
+  const RoiStats s = roi.extract(b, 0.0, 0.0, 0.0, &map);
+  ASSERT_TRUE(s.seeded);
+  EXPECT_FALSE(s.leaked_sideways);
+  EXPECT_GT(s.unmapped_cells, 1000U);
+  // The corridor from 10 m behind to the map's end, and the cell past it that the tolerance lets in.
+  EXPECT_NEAR(s.area_m2(1.0F), 36.0F * 15.0F, 2.0F * 15.0F);
+  EXPECT_TRUE(roi.inside(20.0F, 0.0F));
+  EXPECT_FALSE(roi.inside(30.0F, 0.0F));   // past the map's end
+  EXPECT_FALSE(roi.inside(10.0F, 30.0F));  // behind the berm
+
+  // A hole in the map across the whole road, 2 m long (a puddle), does not cut it.
+  RoiExtractor puddle;
+  const SurveyedUpTo holed(25.0F, {14.0F, 16.0F, -9.0F, 9.0F});
+  const RoiStats sp = puddle.extract(b, 0.0, 0.0, 0.0, &holed);
+  EXPECT_NEAR(sp.area_m2(1.0F), s.area_m2(1.0F), 1.0F);
+  EXPECT_TRUE(puddle.inside(20.0F, 0.0F));
+
+  // A vehicle where the survey started: the map knows the road from 20 m ahead of it, nothing
+  // under or behind it (the lidar's blind zone). The fill runs from it to the mapped road.
+  RoiExtractor start;
+  const SurveyedUpTo ahead_only(60.0F, {-20.0F, 20.0F, -60.0F, 60.0F});
+  const RoiStats ss = start.extract(b, 0.0, 0.0, 0.0, &ahead_only);
+  ASSERT_TRUE(ss.seeded);
+  EXPECT_TRUE(start.inside(0.0F, 0.0F));
+  EXPECT_TRUE(start.inside(15.0F, 0.0F));
+  EXPECT_TRUE(start.inside(45.0F, 0.0F));
+  EXPECT_FALSE(start.inside(10.0F, 30.0F));
+  RoiConfig narrow_blind;
+  narrow_blind.blind_radius = 10.0F;
+  RoiExtractor cut(narrow_blind);
+  (void)cut.extract(b, 0.0, 0.0, 0.0, &ahead_only);
+  EXPECT_TRUE(cut.inside(0.0F, 0.0F));
+  EXPECT_FALSE(cut.inside(30.0F, 0.0F));  // the blind zone's rest blocks: the ROI ends at 11 m
+
+  // A vehicle on mapped road 10 m before the map's end: no blind zone, the fill stops there.
+  RoiExtractor near_end;
+  const SurveyedUpTo ends_ahead(10.0F);
+  const RoiStats se = near_end.extract(b, 0.0, 0.0, 0.0, &ends_ahead);
+  ASSERT_TRUE(se.seeded);
+  EXPECT_FALSE(se.leaked_sideways);
+  EXPECT_TRUE(near_end.inside(5.0F, 0.0F));
+  EXPECT_FALSE(near_end.inside(20.0F, 0.0F));
 }
 
 TEST(Roi, GapInABermLineDoesNotLeakSideways) {

@@ -66,6 +66,7 @@ TEST(DaemonConfig, SegmenterDefaultsAreTheCores) {
   EXPECT_EQ(a.roi.behind, b.roi.behind);
   EXPECT_EQ(a.roi.side, b.roi.side);
   EXPECT_EQ(a.roi.close_radius, b.roi.close_radius);
+  EXPECT_EQ(a.roi.blind_radius, b.roi.blind_radius);
   EXPECT_EQ(a.roi.registration_shrink, b.roi.registration_shrink);
 }
 
@@ -108,13 +109,14 @@ TEST(DaemonConfig, MapEdgeSettingsReachTheCore) {
 TEST(DaemonConfig, RoiWindowAndClosingReachTheCore) {
   const LoadedConfig c = parse_daemon_config(
       "core:\n  segmenter:\n    roi_ahead_m: 80\n    roi_behind_m: 20\n    roi_side_m: 30\n"
-      "    roi_close_radius_m: 0\n    registration_shrink_m: 2\n",
+      "    roi_close_radius_m: 0\n    roi_blind_radius_m: 8\n    registration_shrink_m: 2\n",
       "t.yaml");
   const core::SegmenterConfig s = to_segmenter_config(c.config.core.segmenter);
   EXPECT_EQ(s.roi.ahead, 80.0F);
   EXPECT_EQ(s.roi.behind, 20.0F);
   EXPECT_EQ(s.roi.side, 30.0F);
   EXPECT_EQ(s.roi.close_radius, 0.0F);
+  EXPECT_EQ(s.roi.blind_radius, 8.0F);
   EXPECT_EQ(s.roi.registration_shrink, 2.0F);
   EXPECT_THROW((void)parse_daemon_config("core:\n  segmenter:\n    roi_side_m: 1\n", "t.yaml"),
                std::exception);

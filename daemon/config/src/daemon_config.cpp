@@ -411,6 +411,9 @@ const std::vector<Field>& fields() {
     v.push_back(real_field<float>("core.segmenter.roi_close_radius_m",
                                   "berm gaps up to about 2x this wide are closed before the flood fill, m (0: off)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_close_radius_m; }, 0.0, 10.0));
+    v.push_back(real_field<float>("core.segmenter.roi_blind_radius_m",
+                                  "the ROI fill stops at land the map never saw, but not this close to a vehicle on such land (a survey start), m",
+                                  [](DaemonConfig& c) -> float& { return c.core.segmenter.roi_blind_radius_m; }, 0.0, 100.0));
     v.push_back(real_field<float>("core.segmenter.registration_shrink_m",
                                   "registration stage 1 uses the ROI shrunk by this, m (paper: 1.5)",
                                   [](DaemonConfig& c) -> float& { return c.core.segmenter.registration_shrink_m; }, 0.0, 10.0));
@@ -719,6 +722,7 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.roi.behind = s.roi_behind_m;
   c.roi.side = s.roi_side_m;
   c.roi.close_radius = s.roi_close_radius_m;
+  c.roi.blind_radius = s.roi_blind_radius_m;
   c.roi.registration_shrink = s.registration_shrink_m;
   return c;
 }

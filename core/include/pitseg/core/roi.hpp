@@ -28,9 +28,27 @@ struct RoiConfig {
   /// when it runs at an angle to the heading (its free strip is too thin to stay 4-connected),
   /// and the ROI stops a few metres past the vehicle. 0 disables it.
   float close_radius = 2.5F;
+  /// Land the map has never seen blocks the fill (extract()'s coverage), except within this
+  /// distance of a vehicle that stands on such land itself, metres: where a survey started. Its
+  /// forward-looking lidar saw the road from some 12 m ahead of the rear axle, in a wedge that
+  /// widens from a point, and nothing under or behind the truck, so the map there begins 15-20 m
+  /// ahead of the vehicle.
+  float blind_radius = 25.0F;
   float registration_shrink = 1.5F;  ///< registration uses the ROI shrunk by this (paper: 1.5 m)
   std::size_t max_boundary_points = 40'000;  ///< bound on the points rasterised per frame
   std::size_t max_polygon_vertices = 4'000;  ///< bound on the traced outline
+};
+
+/// What the map knows, for the fill: whether the map has seen the ground at a map position.
+class RoiCoverage {
+ public:
+  RoiCoverage() = default;
+  RoiCoverage(const RoiCoverage&) = default;
+  RoiCoverage& operator=(const RoiCoverage&) = default;
+  RoiCoverage(RoiCoverage&&) = default;
+  RoiCoverage& operator=(RoiCoverage&&) = default;
+  virtual ~RoiCoverage() = default;
+  [[nodiscard]] virtual bool known(float mx, float my) const noexcept = 0;
 };
 
 /// Outcome of one extraction.
@@ -44,6 +62,7 @@ struct RoiStats {
   /// a berm gap wider than the closing or no berm on that side (the road running out ahead or
   /// behind leaks only through those edges).
   bool leaked_sideways = false;
+  std::uint32_t unmapped_cells = 0;   ///< cells blocked as land the map has never seen
   bool seeded = false;   ///< a seed cell was found (false: the vehicle sits on boundary cells)
   /// No free cell near the vehicle once closed (a road narrower than about 2 × close_radius):
   /// filled without the closing, as if close_radius were 0, so a berm gap can leak.
@@ -57,7 +76,10 @@ class RoiExtractor {
   explicit RoiExtractor(const RoiConfig& config = {});
 
   /// Builds the ROI around the vehicle at map (vx, vy) heading yaw (radians, ENU, x = east).
-  RoiStats extract(std::span<const BoundaryPoint> boundary, double vx, double vy, double yaw) noexcept;
+  /// With `coverage`, cells in land the map has never seen (and whose four neighbours it has not
+  /// seen either) block the fill: the region stops where the map does.
+  RoiStats extract(std::span<const BoundaryPoint> boundary, double vx, double vy, double yaw,
+                   const RoiCoverage* coverage = nullptr) noexcept;
 
   /// Point (map frame) inside the ROI grown/shrunk by `offset` metres (config().offset by default).
   [[nodiscard]] bool inside(float mx, float my) const noexcept { return inside(mx, my, config_.offset); }

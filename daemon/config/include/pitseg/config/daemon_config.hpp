@@ -91,6 +91,7 @@ struct SegmenterSettings {
   float roi_behind_m = core::SegmenterConfig{}.roi.behind;
   float roi_side_m = core::SegmenterConfig{}.roi.side;
   float roi_close_radius_m = core::SegmenterConfig{}.roi.close_radius;
+  float roi_blind_radius_m = core::SegmenterConfig{}.roi.blind_radius;
   float registration_shrink_m = core::SegmenterConfig{}.roi.registration_shrink;
 };
 

@@ -336,7 +336,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   Eigen::Isometry3d corr = Eigen::Isometry3d::Identity();
   if (config_.use_registration) {
     s.ground_cand.clear();
-    std::size_t ungated = 0;  // candidates before the height gate
+    // Points over mapped ground not above it by more than the gate. Those the gate takes below
+    // the ground contradict the map (a nav jump); those above it (dust, a truck ahead) hide it.
+    std::size_t not_above = 0;
     const float r2 = config_.registration_radius_no_roi * config_.registration_radius_no_roi;
     const float gate = config_.registration.initial_gate;
     // Stage 1 samples about max_points of them: look at a strided subset, ~8x the need.
@@ -352,8 +354,10 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       }
       const CellRef c = map_at.cell(s.mx[i], s.my[i]);
       if (!c.has_ground()) continue;
-      ++ungated;
-      if (std::abs(s.mz[i] - c.ground_at(s.mx[i], s.my[i])) > gate) continue;
+      const float dz = s.mz[i] - c.ground_at(s.mx[i], s.my[i]);
+      if (dz > gate) continue;
+      ++not_above;
+      if (dz < -gate) continue;
       s.ground_cand.push_back(i);
     }
     const MapPoints mp{std::span<const float>(s.mx.data(), n), std::span<const float>(s.my.data(), n),
@@ -364,9 +368,10 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     const std::int64_t age = t_ref - s.corr_stamp;
     const Eigen::Matrix3d rv = q.pose.linear();
     if (rep.registration.status == RegistrationStatus::kFailed) {
-      // Starved, not contradicted: few points over mapped ground at all, not many that the
-      // height gate above took (a nav jump).
-      const bool starved = rep.registration.starved && ungated < config_.registration.min_points;
+      // Starved, not contradicted: few points over mapped ground that are not above it, not many
+      // that the height gate took below it (a nav jump). A dust cloud or a truck filling the ROI
+      // ahead leaves the frame starved.
+      const bool starved = rep.registration.starved && not_above < config_.registration.min_points;
       if (!(starved && s.have_corr && age >= 0 && age <= config_.carry_correction_us)) {
         rep.times.registration = s.now() - t3;
         return finish_fallback(FallbackReason::kRegistrationFailed, &q);

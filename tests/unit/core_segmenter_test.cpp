@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <tuple>
 
 #include "pitseg/core/labels.hpp"
 #include "pitseg/core/segmenter.hpp"
@@ -350,6 +351,34 @@ TEST(Segmenter, AStarvedRegistrationCarriesTheLastCorrectionForAWhile) {
   const FrameReport off = run(never, 1'000'000);
   EXPECT_EQ(off.fallback, FallbackReason::kRegistrationFailed);
   EXPECT_FALSE(off.registration.carried);
+
+  // The road's interior seen through a dust cloud instead: its points hang 2.5-4 m over the road.
+  // They hide the road, they do not contradict the map: the correction is carried as before.
+  // The same points 3 m below the road do (the nav jumped): the frame falls back.
+  auto shifted = [&](double lift_min, double lift_span) {
+    Frame g = ahead.frame;
+    const Eigen::Isometry3d lidar_from_map = map_from_lidar.inverse();
+    std::size_t moved = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(g.x()[i], g.y()[i], g.z()[i]);
+      if (std::abs(p.y()) >= ahead.road.half_width - 1.0) continue;
+      const double lift = lift_min + lift_span * static_cast<double>(i % 7) / 6.0;
+      const Eigen::Vector3d q = lidar_from_map * (p + Eigen::Vector3d(0.0, 0.0, lift));
+      g.x()[i] = static_cast<float>(q.x());
+      g.y()[i] = static_cast<float>(q.y());
+      g.z()[i] = static_cast<float>(q.z());
+      ++moved;
+    }
+    EXPECT_GT(moved, 10'000U);
+    return g;
+  };
+  for (const auto& [lift_min, lift_span, carried] : {std::tuple{2.5, 1.5, true}, std::tuple{-3.0, 0.0, false}}) {
+    starved = shifted(lift_min, lift_span);
+    const FrameReport d = run(SegmenterConfig{}, 1'000'000);
+    EXPECT_EQ(d.registration.status, RegistrationStatus::kFailed) << lift_min;
+    EXPECT_EQ(d.registration.carried, carried) << lift_min << ": " << d.registration.reason;
+    EXPECT_EQ(d.fallback, carried ? FallbackReason::kNone : FallbackReason::kRegistrationFailed) << lift_min;
+  }
 }
 
 TEST(Segmenter, FallbackReasons) {

@@ -1,6 +1,7 @@
 #include "pitseg/core/roi.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -134,12 +135,23 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
   // Land the map has never seen blocks the fill. Past the survey's end the boundary lines stop,
   // and the fill would run out round the berms' ends and back over the benches behind them. A
   // cell blocks when the map knows nothing at its centre nor at its four neighbours' centres, so
-  // a hole of a metre or two in the map (a puddle that returned nothing) does not cut the road.
+  // a hole in the map up to two cells long (a puddle that returned nothing) does not cut the
+  // road. Boundary cells count as unknown there: past the map's end they seal the berm lines'
+  // ends. A missing or unreadable tile is unknown land too.
   // A vehicle standing on land the map never saw is where a survey started: there the land
   // within blind_radius of it does not block (RoiConfig::blind_radius). Anywhere else it does: a
   // vehicle nearing the map's end would otherwise open the way round the berms' ends.
   if (coverage != nullptr) {
-    const bool on_unmapped = !coverage->known(static_cast<float>(vx), static_cast<float>(vy));
+    // On unmapped land: nothing known at the vehicle nor a cell away from it either side.
+    bool on_unmapped = true;
+    for (const auto& o : {std::array{0.0, 0.0}, std::array{1.0, 0.0}, std::array{-1.0, 0.0},
+                          std::array{0.0, 1.0}, std::array{0.0, -1.0}}) {
+      const double cell = static_cast<double>(config_.cell);
+      const double lx = o[0] * cell, ly = o[1] * cell;
+      if (coverage->known(static_cast<float>(vx + c_ * lx - s_ * ly), static_cast<float>(vy + s_ * lx + c_ * ly))) {
+        on_unmapped = false;
+      }
+    }
     const float blind2 = on_unmapped ? config_.blind_radius * config_.blind_radius : -1.0F;
     for (int y = 0; y < ny_; ++y) {
       for (int x = 0; x < nx_; ++x) {
@@ -168,9 +180,10 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
       }
     }
     for (std::uint8_t& st : state_) {
-      if ((st & kUnknownCentre) != 0) st = (st & 0x0F) == (kFree | kUnmapped) ? kUnmapped : kFree;
+      if ((st & kUnknownCentre) == 0) continue;
+      st = (st & 0x0F) == kUnmapped ? kUnmapped : kFree;
+      stats_.unmapped_cells += st == kUnmapped ? 1U : 0U;
     }
-    for (const std::uint8_t st : state_) stats_.unmapped_cells += st == kUnmapped ? 1U : 0U;
   }
 
   // Nearest boundary cell for every cell: two raster passes propagating candidates (8SSEDT-like).

@@ -174,9 +174,11 @@ TEST(Roi, TheFillStopsWhereTheMapDoes) {
   // A vehicle where the survey started: the map knows the road from 20 m ahead of it, nothing
   // under or behind it (the lidar's blind zone). The fill runs from it to the mapped road.
   RoiExtractor start;
+  const auto long_road = berms(8.0F, -8.0F);  // berm lines from 20 m behind to 80 m ahead
   const SurveyedUpTo ahead_only(60.0F, {-20.0F, 20.0F, -60.0F, 60.0F});
-  const RoiStats ss = start.extract(b, 0.0, 0.0, 0.0, &ahead_only);
+  const RoiStats ss = start.extract(long_road, 0.0, 0.0, 0.0, &ahead_only);
   ASSERT_TRUE(ss.seeded);
+  EXPECT_FALSE(ss.leaked_sideways);
   EXPECT_TRUE(start.inside(0.0F, 0.0F));
   EXPECT_TRUE(start.inside(15.0F, 0.0F));
   EXPECT_TRUE(start.inside(45.0F, 0.0F));
@@ -184,7 +186,7 @@ TEST(Roi, TheFillStopsWhereTheMapDoes) {
   RoiConfig narrow_blind;
   narrow_blind.blind_radius = 10.0F;
   RoiExtractor cut(narrow_blind);
-  (void)cut.extract(b, 0.0, 0.0, 0.0, &ahead_only);
+  (void)cut.extract(long_road, 0.0, 0.0, 0.0, &ahead_only);
   EXPECT_TRUE(cut.inside(0.0F, 0.0F));
   EXPECT_FALSE(cut.inside(30.0F, 0.0F));  // the blind zone's rest blocks: the ROI ends at 11 m
 

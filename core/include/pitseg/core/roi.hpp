@@ -158,7 +158,7 @@ class RoiExtractor {
   float x0_ = 0, y0_ = 0;        // local coordinates of cell (0, 0)'s corner
   double vx_ = 0, vy_ = 0, c_ = 1, s_ = 0;  // pose of the heading frame
   float fvx_ = 0, fvy_ = 0, fc_ = 1, fs_ = 0, inv_cell_ = 1;  // the same, for the per-point test
-  std::vector<std::uint8_t> state_;    // 0 free, 1 boundary, 2 region, 3 closed (blocked free)
+  std::vector<std::uint8_t> state_;    // 0 free, 1 boundary, 2 region, 3 closed (blocked free), 4 unmapped
   std::vector<float> bsum_x_, bsum_y_; // boundary position sums per cell (local frame)
   std::vector<std::uint16_t> bcount_;
   std::vector<std::int32_t> nearest_;  // per cell: nearest boundary cell index (-1 none)

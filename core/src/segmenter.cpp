@@ -1,6 +1,7 @@
 #include "pitseg/core/segmenter.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -337,8 +338,14 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   if (config_.use_registration) {
     s.ground_cand.clear();
     // Points over mapped ground not above it by more than the gate. Those the gate takes below
-    // the ground contradict the map (a nav jump); those above it (dust, a truck ahead) hide it.
-    std::size_t not_above = 0;
+    // the ground contradict the map (a nav jump). Those above it contradict it when they lie at
+    // one height, as the road lifted by the nav does; spread over heights (a dust cloud, a
+    // truck's face ahead) they only hide the road. Their heights above the gate in 0.1 m bins,
+    // up to 10 m.
+    std::size_t not_above = 0, above = 0;
+    constexpr int kLiftBins = 100;
+    constexpr float kLiftBin = 0.1F;
+    std::array<std::uint32_t, kLiftBins> lift{};
     const float r2 = config_.registration_radius_no_roi * config_.registration_radius_no_roi;
     const float gate = config_.registration.initial_gate;
     // Stage 1 samples about max_points of them: look at a strided subset, ~8x the need.
@@ -355,7 +362,12 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const CellRef c = map_at.cell(s.mx[i], s.my[i]);
       if (!c.has_ground()) continue;
       const float dz = s.mz[i] - c.ground_at(s.mx[i], s.my[i]);
-      if (dz > gate) continue;
+      if (dz > gate) {
+        ++above;
+        const auto b = static_cast<int>((dz - gate) / kLiftBin);
+        if (b < kLiftBins) ++lift[static_cast<std::size_t>(b)];
+        continue;
+      }
       ++not_above;
       if (dz < -gate) continue;
       s.ground_cand.push_back(i);
@@ -369,9 +381,19 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     const Eigen::Matrix3d rv = q.pose.linear();
     if (rep.registration.status == RegistrationStatus::kFailed) {
       // Starved, not contradicted: few points over mapped ground that are not above it, not many
-      // that the height gate took below it (a nav jump). A dust cloud or a truck filling the ROI
-      // ahead leaves the frame starved.
-      const bool starved = rep.registration.starved && not_above < config_.registration.min_points;
+      // that the height gate took below it (a nav jump), and those above it not the road raised
+      // by one (four in five of them or more within a 0.6 m band of heights). A dust cloud or a
+      // truck filling the ROI ahead leaves the frame starved: narrow_curves' dust at its map's
+      // end puts about half its points in the densest 0.6 m band.
+      constexpr int kBand = 6;
+      std::uint32_t in_band = 0, best_band = 0;
+      for (int b = 0; b < kLiftBins; ++b) {
+        in_band += lift[static_cast<std::size_t>(b)];
+        if (b >= kBand) in_band -= lift[static_cast<std::size_t>(b - kBand)];
+        best_band = std::max(best_band, in_band);
+      }
+      const bool lifted = above >= config_.registration.min_points && 5 * std::size_t{best_band} >= 4 * above;
+      const bool starved = rep.registration.starved && not_above < config_.registration.min_points && !lifted;
       if (!(starved && s.have_corr && age >= 0 && age <= config_.carry_correction_us)) {
         rep.times.registration = s.now() - t3;
         return finish_fallback(FallbackReason::kRegistrationFailed, &q);

@@ -354,7 +354,8 @@ TEST(Segmenter, AStarvedRegistrationCarriesTheLastCorrectionForAWhile) {
 
   // The road's interior seen through a dust cloud instead: its points hang 2.5-4 m over the road.
   // They hide the road, they do not contradict the map: the correction is carried as before.
-  // The same points 3 m below the road do (the nav jumped): the frame falls back.
+  // The same points 3 m below the road or 3 m above it, as one surface, do (the nav jumped): the
+  // frame falls back.
   auto shifted = [&](double lift_min, double lift_span) {
     Frame g = ahead.frame;
     const Eigen::Isometry3d lidar_from_map = map_from_lidar.inverse();
@@ -372,7 +373,7 @@ TEST(Segmenter, AStarvedRegistrationCarriesTheLastCorrectionForAWhile) {
     EXPECT_GT(moved, 10'000U);
     return g;
   };
-  for (const auto& [lift_min, lift_span, carried] : {std::tuple{2.5, 1.5, true}, std::tuple{-3.0, 0.0, false}}) {
+  for (const auto& [lift_min, lift_span, carried] : {std::tuple{2.5, 1.5, true}, std::tuple{-3.0, 0.0, false}, std::tuple{3.0, 0.0, false}}) {
     starved = shifted(lift_min, lift_span);
     const FrameReport d = run(SegmenterConfig{}, 1'000'000);
     EXPECT_EQ(d.registration.status, RegistrationStatus::kFailed) << lift_min;

@@ -1,7 +1,6 @@
 #include "pitseg/core/roi.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 
@@ -142,28 +141,23 @@ RoiStats RoiExtractor::extract(std::span<const BoundaryPoint> boundary, double v
   // within blind_radius of it does not block (RoiConfig::blind_radius). Anywhere else it does: a
   // vehicle nearing the map's end would otherwise open the way round the berms' ends.
   if (coverage != nullptr) {
+    // Whether the map knows the heading-frame position (lx, ly).
+    auto known = [&](float lx, float ly) {
+      const auto dx = static_cast<double>(lx), dy = static_cast<double>(ly);
+      return coverage->known(static_cast<float>(vx + c_ * dx - s_ * dy), static_cast<float>(vy + s_ * dx + c_ * dy));
+    };
     // On unmapped land: nothing known at the vehicle nor a cell away from it either side.
-    bool on_unmapped = true;
-    for (const auto& o : {std::array{0.0, 0.0}, std::array{1.0, 0.0}, std::array{-1.0, 0.0},
-                          std::array{0.0, 1.0}, std::array{0.0, -1.0}}) {
-      const double cell = static_cast<double>(config_.cell);
-      const double lx = o[0] * cell, ly = o[1] * cell;
-      if (coverage->known(static_cast<float>(vx + c_ * lx - s_ * ly), static_cast<float>(vy + s_ * lx + c_ * ly))) {
-        on_unmapped = false;
-      }
-    }
+    const float cell = config_.cell;
+    const bool on_unmapped = !known(0.0F, 0.0F) && !known(cell, 0.0F) && !known(-cell, 0.0F) &&
+                             !known(0.0F, cell) && !known(0.0F, -cell);
     const float blind2 = on_unmapped ? config_.blind_radius * config_.blind_radius : -1.0F;
     for (int y = 0; y < ny_; ++y) {
       for (int x = 0; x < nx_; ++x) {
         const auto c = static_cast<std::size_t>(y * nx_ + x);
-        const float fx = x0_ + (static_cast<float>(x) + 0.5F) * config_.cell;
-        const float fy = y0_ + (static_cast<float>(y) + 0.5F) * config_.cell;
+        const float fx = x0_ + (static_cast<float>(x) + 0.5F) * cell;
+        const float fy = y0_ + (static_cast<float>(y) + 0.5F) * cell;
         if (state_[c] != kFree || fx * fx + fy * fy <= blind2) continue;
-        const auto lx = static_cast<double>(fx);
-        const auto ly = static_cast<double>(fy);
-        const auto mx = static_cast<float>(vx + c_ * lx - s_ * ly);
-        const auto my = static_cast<float>(vy + s_ * lx + c_ * ly);
-        if (!coverage->known(mx, my)) state_[c] |= kUnknownCentre;
+        if (!known(fx, fy)) state_[c] |= kUnknownCentre;
       }
     }
     auto unknown = [&](int x, int y) {  // outside the window counts as unknown

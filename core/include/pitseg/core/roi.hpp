@@ -42,11 +42,6 @@ struct RoiConfig {
 /// What the map knows, for the fill: whether the map has seen the ground at a map position.
 class RoiCoverage {
  public:
-  RoiCoverage() = default;
-  RoiCoverage(const RoiCoverage&) = default;
-  RoiCoverage& operator=(const RoiCoverage&) = default;
-  RoiCoverage(RoiCoverage&&) = default;
-  RoiCoverage& operator=(RoiCoverage&&) = default;
   virtual ~RoiCoverage() = default;
   [[nodiscard]] virtual bool known(float mx, float my) const noexcept = 0;
 };

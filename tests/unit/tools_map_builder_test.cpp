@@ -293,5 +293,43 @@ TEST(MapBuilder, FarScrapsAtTheLevelOfTheGroundNearThemAreGround) {
   EXPECT_EQ(b->stats().cells_crest, 0U);
 }
 
+// A berm with a flat top 1.5 m wide, seen from the road: its far face is hidden but for a strip
+// lower down, and a boulder stands on it. The top's far row passes the width test (the unseen
+// cells beyond it do not count against it), and the boulder rises beside it, as terrain beside a
+// bench does. But the top has lower terrain beside most of its cells: it is not at the foot of
+// anything, and stays non-ground. A setback as large at the foot of a wall, a berm between it and
+// the road, has the same rise beside it and nothing lower: ground.
+TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
+  Pts pts;
+  surface(pts, 10.0F, 34.0F, -12.0F, 12.0F, 0.1F, [](float x, float y) {
+    if (x < 24.0F) return 0.0F;                                     // road
+    if (x < 25.5F) return x - 24.0F;                                // the berm's face, 45°
+    if (x < 27.0F) {                                                // its top, 1.5 m wide
+      const bool boulder = x > 26.0F && std::abs(y - 5.25F) < 0.5F;
+      return boulder ? 2.0F : 1.5F;
+    }
+    if (x > 27.5F && x < 28.0F) return 0.6F;  // the strip of its far face the road sees
+    return kNaN;                              // the rest of the far face: never seen
+  });
+  surface(pts, 10.0F, 34.0F, 14.0F, 30.0F, 0.1F, [](float x, float) {
+    if (x < 20.0F) return 0.0F;                       // road
+    if (x < 21.5F) return x - 20.0F;                  // a berm, 45°, 1.5 m
+    if (x < 22.0F) return 1.5F;
+    if (x < 23.5F) return 1.5F - (x - 22.0F);
+    if (x < 26.5F) return 0.0F;                       // the setback, 3 m deep
+    return std::min(4.0F, 2.0F * (x - 26.5F));        // the wall, 63°
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double y : {-8.25, -2.25, 2.25, 8.25}) {
+    EXPECT_EQ(cell(b, 20.25, y).cls, core::CellClass::kGround) << "road, y = " << y;
+    for (const double x : {26.25, 26.75}) {
+      EXPECT_NE(cell(b, x, y).cls, core::CellClass::kGround) << "the berm's top at x = " << x << ", y = " << y;
+    }
+  }
+  for (const double y : {17.25, 22.25, 27.25}) {
+    EXPECT_EQ(cell(b, 25.25, y).cls, core::CellClass::kGround) << "the setback, y = " << y;
+  }
+}
+
 }  // namespace
 }  // namespace pitseg::tools::map

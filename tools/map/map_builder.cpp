@@ -338,7 +338,8 @@ void MapBuilder::Impl::regions() {
   // Connected flat regions (neighbours up to three cells away, so sparse far ground stays
   // connected; the step allowed grows with the distance). A region is ground when it is wide
   // somewhere — some cell has no non-flat cell within half the minimum width (berm crests
-  // fail this) — and it carries the survey route or is large.
+  // fail this) — and it carries the survey route, or is large, or lies at the foot of rising
+  // terrain (a bench, a setback) and not on top of what is around it.
   const auto r = static_cast<int>(std::ceil(0.5F * config.min_region_width / config.cell));
   const double tan_max = std::tan(config.max_ground_slope_deg * std::numbers::pi / 180.0);
   std::vector<std::uint32_t> stack;
@@ -356,19 +357,23 @@ void MapBuilder::Impl::regions() {
         },
         stack, members);
     bool route = false, wide = false, rises = false, lower = false;
+    std::size_t on_top = 0;  // members with lower terrain beside them
     for (std::uint32_t k : members) {
       const Cell& cl = cells[k];
       route = route || cl.trajectory;
       // Terrain beside the region climbs (a berm, a wall): the region is a bench or setback at the
       // foot of it. An object's top only has lower ground around it.
-      for (int dy = -2; dy <= 2 && !(rises && lower); ++dy) {
+      bool falls = false;
+      for (int dy = -2; dy <= 2; ++dy) {
         for (int dx = -2; dx <= 2; ++dx) {
           const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
           if (nb == nullptr || nb->region == id) continue;
           rises = rises || nb->zlow > cl.zlow + config.max_step;
-          lower = lower || nb->zlow < cl.zlow - config.max_step;
+          falls = falls || nb->zlow < cl.zlow - config.max_step;
         }
       }
+      lower = lower || falls;
+      on_top += falls ? 1 : 0;
       if (wide) continue;
       bool clear = true;
       for (int dy = -r; dy <= r && clear; ++dy) {
@@ -384,8 +389,11 @@ void MapBuilder::Impl::regions() {
       wide = clear;
     }
     const double area = static_cast<double>(members.size()) * config.cell * config.cell;
-    const bool ground = wide && (route || area >= config.min_region_area ||
-                                 (rises && area >= config.min_foot_area));
+    // At the foot of rising terrain, most of the region lies lower than all beside it. A region
+    // with lower terrain beside most of its cells is a top: a berm's crest, whose cells beyond the
+    // crest the road never sees, so the width test passes it.
+    const bool foot = rises && area >= config.min_foot_area && 2 * on_top <= members.size();
+    const bool ground = wide && (route || area >= config.min_region_area || foot);
     for (std::uint32_t k : members) cells[k].ground_region = ground;
     if (!ground && wide && !lower && !rises) isolated.emplace_back(members.begin(), members.end());
   }

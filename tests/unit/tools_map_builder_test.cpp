@@ -331,5 +331,36 @@ TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
   }
 }
 
+// A sparse far cell on a 6 % grade: its few points lie on two scan lines across it, 0.16 m
+// apart, the far one 5 cm high (range noise at a grazing angle). A free plane fit tilts the cell
+// by 20° about them (on intersection_ramp's seed 202 a road cell of 5 points dipped 35°, and the
+// live road there read 0.1-0.37 m above it: non-ground). The fit's gradient is drawn to the
+// surface slope around it, so the plane follows the grade.
+TEST(MapBuilder, ASparseCellsPlaneFollowsTheGradeNotItsScanLines) {
+  Pts pts;
+  surface(pts, 10.0F, 40.0F, -6.0F, 6.0F, 0.1F, [](float x, float y) {
+    const bool sparse = x >= 34.99F && x < 35.49F && y >= -0.01F && y < 0.49F;
+    return sparse ? kNaN : 0.06F * x;
+  });
+  for (const float x : {35.05F, 35.21F}) {
+    for (const float y : {0.05F, 0.22F, 0.39F}) pts.emplace_back(x, y, 0.06F * x + (x > 35.1F ? 0.05F : 0.0F));
+  }
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  ASSERT_EQ(cell(b, 35.25, 0.25).cls, core::CellClass::kGround);
+  const BuildConfig& c = b->config();
+  const auto n = static_cast<std::int64_t>(c.tile_cells);
+  const auto gx = static_cast<std::int64_t>(std::floor(35.25 / c.cell));
+  bool found = false;
+  for (const core::MapTile& t : b->tiles()) {
+    if (t.key.tx != gx / n || t.key.ty != 0) continue;
+    const auto i = static_cast<std::size_t>(gx - t.key.tx * n);
+    EXPECT_NEAR(t.ground_gx[i], 0.06F, 0.05F) << "the grade along x";
+    EXPECT_NEAR(t.ground_gy[i], 0.0F, 0.03F);
+    EXPECT_NEAR(t.ground_z[i], 0.06F * 35.25F + 0.025F, 0.03F) << "height at the cell's centre";
+    found = true;
+  }
+  EXPECT_TRUE(found);
+}
+
 }  // namespace
 }  // namespace pitseg::tools::map

@@ -581,10 +581,17 @@ void MapBuilder::Impl::layer(Cell& cl, float zbase) {
   cl.ground_count = static_cast<std::uint16_t>(std::min(ng, 65535));
   cl.gz = std::numeric_limits<float>::quiet_NaN();
   if (ng > 0) {
-    Eigen::Vector3d plane(zs / ng, cl.gxs, cl.gys);  // fallback: mean height, surface slope
-    if (ng >= 5 && std::abs(a.determinant()) > 1e-8) {
+    Eigen::Vector3d plane(zs / ng, cl.gxs, cl.gys);  // one point: its height, the surface slope
+    if (ng >= 2) {
+      // Least squares with the surface slope as a prior on the gradient (BuildConfig): a weight
+      // of (point sigma / gradient sigma)² on each gradient term's deviation from it.
+      const double w = std::pow(double{config.plane_point_sigma} / double{config.plane_gradient_sigma}, 2);
+      a(1, 1) += w;
+      a(2, 2) += w;
+      b(1) += w * double{cl.gxs};
+      b(2) += w * double{cl.gys};
       const Eigen::Vector3d fit = a.ldlt().solve(b);
-      if (std::hypot(fit[1], fit[2]) < 1.0) plane = fit;
+      if (fit.allFinite() && std::hypot(fit[1], fit[2]) < 1.0) plane = fit;
     }
     double ss = 0;
     for (std::uint32_t i : cl.pts) {

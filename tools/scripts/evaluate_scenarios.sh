@@ -2,6 +2,10 @@
 # Every scenario end to end: simulate (survey + live), build the map from the survey, score the
 # map, replay the live drive through the core, score the labels. Prints one summary table.
 #   tools/scripts/evaluate_scenarios.sh [OUT_DIR] [DURATION_S] [scenario.yaml ...]
+# SEED=N simulates every scenario with master seed N instead of its own: the same layout with
+# the world's random features (edge wander, roughness, potholes, scattered rocks) and all noise
+# drawn again (docs/simulator.md). Check a change on a few seeds, not only on the scenarios'
+# own: seeds 7, 101 and 202 showed two map-building defects the four own drives did not.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 out=${1:-/tmp/pitseg_scenarios}
@@ -17,7 +21,7 @@ for sc in "${scenarios[@]}"; do
   dir="$out/$name"
   echo "=== $name"
   if [ "${SKIP_SIM:-0}" != 1 ] || [ ! -d "$dir/live" ]; then   # SKIP_SIM=1 reuses recordings
-    "$pitseg" sim "$sc" --out "$dir" --duration "$duration" --no-progress > "$dir.sim.txt"
+    "$pitseg" sim "$sc" --out "$dir" --duration "$duration" ${SEED:+--seed "$SEED"} --no-progress > "$dir.sim.txt"
   fi
   "$pitseg" map build --survey "$dir/survey" --out "$dir/map" --force > "$dir.map.txt"
   "$pitseg" map score "$dir/map" --truth "$dir/survey/truth" > "$dir.score.txt"

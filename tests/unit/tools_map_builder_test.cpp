@@ -297,7 +297,7 @@ TEST(MapBuilder, FarScrapsAtTheLevelOfTheGroundNearThemAreGround) {
 // lower down, and a boulder stands on it. The top's far row passes the width test (the unseen
 // cells beyond it do not count against it), and the boulder rises beside it, as terrain beside a
 // bench does. But the top has lower terrain beside most of its cells: it is not at the foot of
-// anything, and stays non-ground. A setback as large at the foot of a wall, a berm between it and
+// anything, and stays non-ground. A setback at the foot of a wall, a berm between it and
 // the road, has the same rise beside it and nothing lower: ground.
 TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
   Pts pts;

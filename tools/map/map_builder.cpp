@@ -61,6 +61,7 @@ struct Cell {
   bool flat = false;
   bool slope_measured = false;  // the 3x3 plane had enough cells (else the slope is taken as 0)
   bool level_top = false;  // the cell's own points lie on a gentle plane (a ledge too narrow for the 3x3)
+  bool ground_slope = false;  // gxs, gys are a ground slope: the 3x3 plane was flat, or fill_holes() interpolated it
   bool ledge = false;      // ground of a ledge (ledges()): no road edge, no way onto it from the road
   bool trajectory = false;
   int region = -1;
@@ -314,6 +315,7 @@ void MapBuilder::Impl::slopes() {
       }
     }
     cl.flat = cl.slope_deg < config.max_ground_slope_deg && steps_ok;
+    cl.ground_slope = cl.flat;
     // The cell's own points: a plane through them all, gentle, and no taller than a step.
     if (cl.pts.size() >= 4 && cl.zhigh - cl.zlow < config.max_step) {
       const double cx = (static_cast<double>(cl.gx) + 0.5) * c, cy = (static_cast<double>(cl.gy) + 0.5) * c;
@@ -583,13 +585,17 @@ void MapBuilder::Impl::layer(Cell& cl, float zbase) {
   if (ng > 0) {
     Eigen::Vector3d plane(zs / ng, cl.gxs, cl.gys);  // one point: its height, the surface slope
     if (ng >= 2) {
-      // Least squares with the surface slope as a prior on the gradient (BuildConfig): a weight
-      // of (point sigma / gradient sigma)² on each gradient term's deviation from it.
+      // Least squares with a prior on the gradient (BuildConfig): a weight of (point sigma /
+      // gradient sigma)² on each gradient term's deviation from it. The prior is the surface
+      // slope where that is a ground slope. A cell made ground although its 3x3 plane tilts past
+      // the limit (the row before a crest, a ledge, a scrap) is level by those rules: prior level.
       const double w = std::pow(double{config.plane_point_sigma} / double{config.plane_gradient_sigma}, 2);
       a(1, 1) += w;
       a(2, 2) += w;
-      b(1) += w * double{cl.gxs};
-      b(2) += w * double{cl.gys};
+      if (cl.ground_slope) {
+        b(1) += w * double{cl.gxs};
+        b(2) += w * double{cl.gys};
+      }
       const Eigen::Vector3d fit = a.ldlt().solve(b);
       if (fit.allFinite() && std::hypot(fit[1], fit[2]) < 1.0) plane = fit;
     }
@@ -773,6 +779,7 @@ void MapBuilder::Impl::fill_holes() {
         own->ground_region = true;
         own->gxs = fl.gxs;
         own->gys = fl.gys;
+        own->ground_slope = true;
         for (std::uint32_t i : own->pts) points[i].label = points[i].z >= fl.z - band ? kGround : kNonGround;
         layer(*own, fl.z - band);
         ++stats.cells_refilled;

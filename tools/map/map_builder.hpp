@@ -39,12 +39,15 @@ struct BuildConfig {
   float min_foot_area = 4.0F;       ///< ...or this much at the foot of rising terrain (benches, setbacks)
   float scrap_radius = 6.0F;        ///< level scraps of far ground join accepted ground this near...
   float scrap_grade = 0.10F;        ///< ...within max_step plus this rise per metre (the steepest road grade)
-  // A cell's ground plane: a least-squares fit to its ground points, its gradient drawn towards
-  // the lowest surface's slope over the 3x3 cells around it (a prior of this 1σ, against this
-  // height noise per point). A sparse far cell's points often lie on one or two scan lines
-  // across it, and a free fit tilts the plane at random about them.
-  float plane_point_sigma = 0.03F;     ///< m
-  float plane_gradient_sigma = 0.05F;  ///< rise per metre
+  // A cell's ground plane: a least-squares fit to its ground points, with a Gaussian prior on
+  // its gradient: the lowest surface's slope over the 3x3 cells around it (or the interpolated
+  // slope of a refilled hole; level where that 3x3 plane is too steep for ground). A sparse far
+  // cell's points often lie on one or two scan lines across it, and a free fit tilts the plane at
+  // random about them. The prior weighs as much as some 17 evenly spread points of a 0.5 m cell,
+  // so it makes up about half of even a dense cell's gradient: over the 3x3 cells the road's
+  // slope is measured better than within one.
+  float plane_point_sigma = 0.03F;     ///< height noise per point, m
+  float plane_gradient_sigma = 0.05F;  ///< the prior's 1σ, rise per metre
   // Boundaries and holes.
   float boundary_rise = 0.30F;      ///< a neighbour this much higher makes a ground cell a road edge
   float fill_radius = 4.0F;         ///< ground planes are interpolated into enclosed holes this wide

@@ -311,6 +311,14 @@ TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
     if (x > 27.5F && x < 28.0F) return 0.6F;  // the strip of its far face the road sees
     return kNaN;                              // the rest of the far face: never seen
   });
+  // The same berm with its far face never seen at all: half of its top's cells have nothing
+  // lower beside them. Half is not most.
+  surface(pts, 10.0F, 34.0F, -40.0F, -20.0F, 0.1F, [](float x, float y) {
+    if (x < 24.0F) return 0.0F;
+    if (x < 25.5F) return x - 24.0F;
+    if (x < 27.0F) return x > 26.0F && std::abs(y + 30.25F) < 0.5F ? 2.0F : 1.5F;
+    return kNaN;
+  });
   surface(pts, 10.0F, 34.0F, 14.0F, 30.0F, 0.1F, [](float x, float) {
     if (x < 20.0F) return 0.0F;                       // road
     if (x < 21.5F) return x - 20.0F;                  // a berm, 45°, 1.5 m
@@ -324,6 +332,11 @@ TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
     EXPECT_EQ(cell(b, 20.25, y).cls, core::CellClass::kGround) << "road, y = " << y;
     for (const double x : {26.25, 26.75}) {
       EXPECT_NE(cell(b, x, y).cls, core::CellClass::kGround) << "the berm's top at x = " << x << ", y = " << y;
+    }
+  }
+  for (const double y : {-36.25, -24.25}) {
+    for (const double x : {26.25, 26.75}) {
+      EXPECT_NE(cell(b, x, y).cls, core::CellClass::kGround) << "the unseen berm's top at x = " << x << ", y = " << y;
     }
   }
   for (const double y : {17.25, 22.25, 27.25}) {

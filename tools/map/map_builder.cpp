@@ -392,9 +392,10 @@ void MapBuilder::Impl::regions() {
     }
     const double area = static_cast<double>(members.size()) * config.cell * config.cell;
     // At the foot of rising terrain, most of the region lies lower than all beside it. A region
-    // with lower terrain beside most of its cells is a top: a berm's crest, whose cells beyond the
-    // crest the road never sees, so the width test passes it.
-    const bool foot = rises && area >= config.min_foot_area && 2 * on_top <= members.size();
+    // with lower terrain beside half its cells or more is a top: a berm's crest, whose cells
+    // beyond the crest the road never sees, so the width test passes it. (With the far face
+    // never seen, the row next to it has nothing lower beside it: half of a two-row top.)
+    const bool foot = rises && area >= config.min_foot_area && 2 * on_top < members.size();
     const bool ground = wide && (route || area >= config.min_region_area || foot);
     for (std::uint32_t k : members) cells[k].ground_region = ground;
     if (!ground && wide && !lower && !rises) isolated.emplace_back(members.begin(), members.end());

@@ -375,5 +375,30 @@ TEST(MapBuilder, ASparseCellsPlaneFollowsTheGradeNotItsScanLines) {
   EXPECT_TRUE(found);
 }
 
+// The road's last row at a wall's toe, seen in one point per cell at the road's level: the wall
+// beside it, seen only from 0.4 m up, tilts its 3x3 plane past the slope limit and rises within
+// two cells, so no rule took it, and the live road there read non-ground. All its points lie
+// within the ground band of the ground beside it: ground. Where the row also holds a point
+// 0.2 m up, the wall's foot, it stays out.
+TEST(MapBuilder, TheRoadsLastRowAtAToeIsGroundWhenAllItsPointsAreLevel) {
+  Pts pts;
+  surface(pts, 10.0F, 24.0F, -8.0F, 8.0F, 0.1F, [](float, float) { return 0.0F; });
+  surface(pts, 24.5F, 26.0F, -8.0F, 8.0F, 0.1F, [](float x, float) { return 0.4F + 2.0F * (x - 24.5F); });
+  for (float y = -7.75F; y < 8.0F; y += 0.5F) {
+    pts.emplace_back(24.2F, y, 0.02F);
+    if (y > 0.0F) pts.emplace_back(24.4F, y, 0.2F);
+  }
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double y : {-6.25, -3.25, -1.25}) {
+    EXPECT_EQ(cell(b, 20.25, y).cls, core::CellClass::kGround) << "road, y = " << y;
+    EXPECT_EQ(cell(b, 24.25, y).cls, core::CellClass::kGround) << "the last row, y = " << y;
+    EXPECT_NE(cell(b, 24.75, y).cls, core::CellClass::kGround) << "the wall, y = " << y;
+  }
+  for (const double y : {1.25, 3.25, 6.25}) {
+    EXPECT_NE(cell(b, 24.25, y).cls, core::CellClass::kGround) << "the row with the wall's foot, y = " << y;
+  }
+  EXPECT_GE(b->stats().cells_toe, 14U);
+}
+
 }  // namespace
 }  // namespace pitseg::tools::map

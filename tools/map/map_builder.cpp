@@ -477,9 +477,10 @@ void MapBuilder::Impl::ledges() {
 }
 
 void MapBuilder::Impl::extend_ground() {
-  // Two kinds of ground the region test misses. Both are level cells (their points within a step)
-  // with no terrain rising within two cells (a berm's or a wall's toe, an object's foot), and both
-  // are judged against the regions as they stand, so one new cell does not pull in the next.
+  // Three kinds of ground the region test misses. All are level cells (their points within a
+  // step), judged against the regions as they stand, so one new cell does not pull in the next.
+  // The first two have no terrain rising within two cells (a berm's or a wall's toe, an object's
+  // foot); the third is the road's edge at such a toe, and must lie within the ground band.
   // - Far ground seen in scraps: a cell or a few with nothing higher or lower near them, too sparse
   //   to join a region (beyond its connection radius) or to measure a plane on. It is ground when
   //   it lies at the level of accepted ground within scrap_radius, the step allowed growing with
@@ -487,10 +488,11 @@ void MapBuilder::Impl::extend_ground() {
   // - The last row before a crest: the 3x3 plane through the face falling away below tilts it past
   //   the slope limit, yet it is level (within the ground band) with two or more ground cells
   //   next to it. A low object's top, under max_step tall, has only its flanks next to it.
+  // - The last row before a toe (below).
   const auto reach = static_cast<int>(std::ceil(config.scrap_radius / config.cell));
   struct Join {
     std::uint32_t cell, ground;  // the cell, and the ground cell it joins
-    bool crest;
+    enum Kind : std::uint8_t { kScrap, kCrest, kToe } kind;
   };
   std::vector<Join> joins;
   for (std::uint32_t k = 0; k < cells.size(); ++k) {
@@ -505,7 +507,27 @@ void MapBuilder::Impl::extend_ground() {
         down = down || nb->zlow < cl.zlow - config.max_step;
       }
     }
-    if (up) continue;
+    if (up) {
+      // The road's last row at a toe: terrain rises within two cells, yet all the cell's points
+      // lie within the ground band of two or more ground cells beside it. Seen in a point or two,
+      // with the face beside it seen from higher up, its 3x3 plane tilts past the slope limit.
+      // A berm's or a wall's lowest face cell reaches above the band.
+      int level = 0;
+      std::uint32_t g = ~0U;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
+          if (it == cell_index.end() || !cells[it->second].ground_region) continue;
+          const Cell& nb = cells[it->second];
+          if (cl.zhigh <= nb.zlow + config.ground_band && cl.zlow >= nb.zlow - config.ground_band) {
+            ++level;
+            g = it->second;
+          }
+        }
+      }
+      if (level >= 2) joins.push_back({k, g, Join::kToe});
+      continue;
+    }
     const int r = down ? 1 : reach;  // a fall nearby: only the crest row beside the ground
     std::uint32_t best = ~0U;
     double best_d = std::numeric_limits<double>::max();
@@ -531,18 +553,18 @@ void MapBuilder::Impl::extend_ground() {
           level += nb != nullptr && nb->ground_region && std::abs(nb->zlow - cl.zlow) <= config.ground_band ? 1 : 0;
         }
       }
-      if (level >= 2) joins.push_back({k, best, true});
+      if (level >= 2) joins.push_back({k, best, Join::kCrest});
       continue;
     }
     const double allowed = config.max_step + best_d * config.scrap_grade;
-    if (std::abs(cells[best].zlow - cl.zlow) < allowed) joins.push_back({k, best, false});
+    if (std::abs(cells[best].zlow - cl.zlow) < allowed) joins.push_back({k, best, Join::kScrap});
   }
   for (const Join& j : joins) {
     Cell& cl = cells[j.cell];
     cl.ground_region = true;
     cl.ledge = cells[j.ground].ledge;
     cl.region = cells[j.ground].region;
-    ++(j.crest ? stats.cells_crest : stats.cells_scraps);
+    ++(j.kind == Join::kCrest ? stats.cells_crest : j.kind == Join::kToe ? stats.cells_toe : stats.cells_scraps);
   }
 }
 

@@ -358,7 +358,7 @@ void MapBuilder::Impl::regions() {
           return nb.flat && std::abs(nb.zlow - cl.zlow) <= config.max_step + 0.5 * dist * tan_max;
         },
         stack, members);
-    bool route = false, wide = false, rises = false, lower = false;
+    bool route = false, wide = false, rises = false;
     std::size_t on_top = 0;  // members with lower terrain beside them
     for (std::uint32_t k : members) {
       const Cell& cl = cells[k];
@@ -374,7 +374,6 @@ void MapBuilder::Impl::regions() {
           falls = falls || nb->zlow < cl.zlow - config.max_step;
         }
       }
-      lower = lower || falls;
       on_top += falls ? 1 : 0;
       if (wide) continue;
       bool clear = true;
@@ -398,7 +397,7 @@ void MapBuilder::Impl::regions() {
     const bool foot = rises && area >= config.min_foot_area && 2 * on_top < members.size();
     const bool ground = wide && (route || area >= config.min_region_area || foot);
     for (std::uint32_t k : members) cells[k].ground_region = ground;
-    if (!ground && wide && !lower && !rises) isolated.emplace_back(members.begin(), members.end());
+    if (!ground && wide && on_top == 0 && !rises) isolated.emplace_back(members.begin(), members.end());
   }
   // A small wide flat patch with no lower and no higher terrain beside it stands on nothing and
   // at the foot of nothing: it is the lowest surface there, only seen in pieces (far pit floor
@@ -564,7 +563,8 @@ void MapBuilder::Impl::extend_ground() {
     cl.ground_region = true;
     cl.ledge = cells[j.ground].ledge;
     cl.region = cells[j.ground].region;
-    ++(j.kind == Join::kCrest ? stats.cells_crest : j.kind == Join::kToe ? stats.cells_toe : stats.cells_scraps);
+    std::uint64_t* const counts[] = {&stats.cells_scraps, &stats.cells_crest, &stats.cells_toe};
+    ++*counts[j.kind];
   }
 }
 

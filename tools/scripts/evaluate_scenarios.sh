@@ -5,7 +5,7 @@
 # SEED=N simulates every scenario with master seed N instead of its own: the same layout with
 # the world's random features (edge wander, roughness, potholes, scattered rocks) and all noise
 # drawn again (docs/simulator.md). Check a change on a few seeds, not only on the scenarios'
-# own: seeds 7, 101 and 202 showed two map-building defects the four own drives did not.
+# own: seeds 7, 101 and 202 showed map-building defects the four own drives hardly showed.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 out=${1:-/tmp/pitseg_scenarios}

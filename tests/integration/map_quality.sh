@@ -12,7 +12,7 @@ out=$3
 short_survey "$pitseg" "$src" "$out"
 score=$("$pitseg" map score "$out/map" --truth "$out/survey/truth")
 echo "$score"
-cells=$(echo "$score" | sed -n 's/.*cells right \([0-9.]*\) %.*/\1/p')
+cells=$(echo "$score" | sed -n 's/^  cells right \([0-9.]*\) %.*/\1/p')
 median=$(echo "$score" | sed -n 's/.*boundary error median \([0-9.]*\) m.*/\1/p')
 covered=$(echo "$score" | sed -n 's/.*true edge covered \([0-9.]*\) %.*/\1/p')
 [ -n "$cells" ] && [ -n "$median" ] && [ -n "$covered" ] || { echo "FAIL: could not read the score"; exit 1; }

@@ -400,5 +400,42 @@ TEST(MapBuilder, TheRoadsLastRowAtAToeIsGroundWhenAllItsPointsAreLevel) {
   EXPECT_GE(b->stats().cells_toe, 14U);
 }
 
+// The survey's far end: the road ahead seen in one point per cell, a strip three cells wide
+// beside a wall, 6 m beyond the ground the survey saw densely (narrow_curves seed 101: 11 such
+// cells, and the live drive's road points there all read non-ground, as the map said). Too small
+// for a region, no ground beside it: no rule can take it, and nothing says it is not ground.
+// Unknown, so the live scan judges it as off the map. A face falling away, seen in one point per
+// cell, has lower terrain beside it: non-ground still.
+TEST(MapBuilder, AFewLevelPointsThatNoRuleMadeGroundLeaveTheCellUnknown) {
+  Pts pts;
+  surface(pts, 10.0F, 24.0F, -4.0F, 4.0F, 0.1F, [](float, float) { return 0.0F; });
+  surface(pts, 10.0F, 34.0F, 4.0F, 6.0F, 0.1F, [](float, float y) { return 0.4F + 2.0F * (y - 4.0F); });
+  for (float x = 30.25F; x < 32.0F; x += 0.5F) {
+    for (float y = 2.75F; y < 4.0F; y += 0.5F) pts.emplace_back(x, y, 0.01F);
+  }
+  for (float x = 24.25F; x < 27.0F; x += 0.5F) {
+    for (float y = -3.75F; y < 0.0F; y += 0.5F) pts.emplace_back(x, y, -1.2F * (x - 24.0F));
+  }
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double x : {30.25, 31.75}) {
+    for (const double y : {2.75, 3.75}) {
+      EXPECT_EQ(cell(b, x, y).cls, core::CellClass::kUnknown) << "the far scrap, x = " << x << ", y = " << y;
+    }
+  }
+  for (const double x : {24.25, 25.25}) {
+    EXPECT_EQ(cell(b, x, -1.75).cls, core::CellClass::kNonGround) << "the face, x = " << x;
+  }
+  // The face's lowest row has nothing lower beside it: undecided as well (its foot, or the
+  // ground there: a point each cannot tell).
+  EXPECT_EQ(cell(b, 26.75, -1.75).cls, core::CellClass::kUnknown);
+  EXPECT_EQ(b->stats().cells_undecided, 12U + 8U);
+  EXPECT_EQ(cell(b, 20.25, 0.25).cls, core::CellClass::kGround);
+  BuildConfig off;
+  off.min_decided_points = 0;  // the rule off: the scrap reads non-ground
+  const auto b0 = build(pts, {0.0, 0.0, 3.0}, off);
+  EXPECT_EQ(cell(b0, 30.25, 2.75).cls, core::CellClass::kNonGround);
+  EXPECT_EQ(b0->stats().cells_undecided, 0U);
+}
+
 }  // namespace
 }  // namespace pitseg::tools::map

@@ -131,6 +131,7 @@ struct MapBuilder::Impl {
   void layer(Cell& cl, float zbase);
   void boundaries();
   void fill_holes();
+  void undecided();
   void make_tiles();
 };
 
@@ -827,6 +828,34 @@ void MapBuilder::Impl::fill_holes() {
   }
 }
 
+void MapBuilder::Impl::undecided() {
+  // A cell the survey saw in fewer points than a plane needs, all of them level, that no rule
+  // made ground, and with no lower terrain within two cells: the rules turned it down for want of
+  // evidence (a scrap of the road far ahead at the survey's end, a few cells wide beside the berm,
+  // too small for a region and too far from accepted ground), not for structure seen in it. Its
+  // class is left unknown, so the live scan judges its points from the nearest mapped ground, as
+  // off the map; called non-ground, every live road point there was. A face seen in a point or
+  // two has lower terrain beside it (the face below), a crest too: those stay non-ground.
+  for (Cell& cl : cells) {
+    if (cl.cls != static_cast<std::uint8_t>(core::CellClass::kNonGround) || cl.ground_region) continue;
+    if (cl.pts.size() >= config.min_decided_points || cl.zhigh - cl.zlow >= config.max_step) continue;
+    if ((cl.flags & core::kCellBoundary) != 0) continue;
+    bool falls = false;
+    for (int dy = -2; dy <= 2 && !falls; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+        if (nb != nullptr && nb->zlow < cl.zlow - config.max_step) {
+          falls = true;
+          break;
+        }
+      }
+    }
+    if (falls) continue;
+    cl.cls = static_cast<std::uint8_t>(core::CellClass::kUnknown);
+    ++stats.cells_undecided;
+  }
+}
+
 void MapBuilder::Impl::make_tiles() {
   const std::int64_t n = config.tile_cells;
   std::map<std::pair<std::int64_t, std::int64_t>, std::size_t> index;
@@ -947,6 +976,7 @@ void MapBuilder::finish() {
   s.cell_layers();
   s.boundaries();
   s.fill_holes();
+  s.undecided();
   s.make_tiles();
 }
 

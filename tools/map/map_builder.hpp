@@ -51,6 +51,9 @@ struct BuildConfig {
   // Boundaries and holes.
   float boundary_rise = 0.30F;      ///< a neighbour this much higher makes a ground cell a road edge
   float fill_radius = 4.0F;         ///< ground planes are interpolated into enclosed holes this wide
+  /// Fewer points than this (a plane's least), all level, not ground, nothing lower beside: the
+  /// cell is written unknown (undecided()), not non-ground.
+  std::uint32_t min_decided_points = 4;
 };
 
 /// Counters of one build.
@@ -64,6 +67,7 @@ struct BuildStats {
   std::uint64_t cells_scraps = 0;    ///< lone level cells of far ground at the level of ground near them
   std::uint64_t cells_crest = 0;     ///< level cells before a crest, level with the ground beside them
   std::uint64_t cells_toe = 0;       ///< cells at a toe whose points all lie level with the ground beside them
+  std::uint64_t cells_undecided = 0; ///< cells seen in a few level points that no rule made ground: written unknown
   std::uint64_t packets_without_pose = 0, frames_without_pose = 0;
 };
 

@@ -96,10 +96,15 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
       for (std::uint32_t cx = 0; cx < t.cells; ++cx) {
         const std::size_t i = std::size_t{cy} * t.cells + cx;
         const auto cls = static_cast<core::CellClass>(t.cell_class[i]);
-        if (cls == core::CellClass::kUnknown) continue;
+        if (cls == core::CellClass::kUnknown && t.count[i] == 0) continue;  // never seen
         const double x = (static_cast<double>(k.tx) * t.cells + cx + 0.5) * cell;
         const double y = (static_cast<double>(k.ty) * t.cells + cy + 0.5) * cell;
         const std::uint8_t tl = truth.label_at(x, y) & 0x03;
+        if (cls == core::CellClass::kUnknown) {  // seen, undecided
+          if (tl == 1) ++s.undecided_ground;
+          if (tl == 2) ++s.undecided_nonground;
+          continue;
+        }
         if (tl != 1 && tl != 2) {
           ++s.cells_ignored;
           continue;

@@ -17,12 +17,19 @@ struct MapScore {
   std::size_t ground_as_nonground = 0;  ///< truth ground, map non-ground / mixed
   std::size_t nonground_as_ground = 0;  ///< truth non-ground, map ground
   std::size_t cells_ignored = 0;      ///< truth ignore band or nothing there
+  /// Cells the survey saw that the map left unknown (too few level points to decide), by truth
+  /// class; not in cells_scored. Counted as wrong they would give accuracy_with_undecided().
+  std::size_t undecided_ground = 0, undecided_nonground = 0;
   std::size_t boundary_points = 0;    ///< map boundary points within `near` of a true road edge
   std::size_t boundary_far = 0;       ///< map boundary points farther (walls, drops, bench edges)
   double boundary_median = 0.0, boundary_p95 = 0.0;  ///< metres
   double edge_covered = 0.0;          ///< share of true edge samples with a map boundary point within 1 m
   [[nodiscard]] double accuracy() const noexcept {
     return cells_scored == 0 ? 0.0 : static_cast<double>(cells_right) / static_cast<double>(cells_scored);
+  }
+  [[nodiscard]] double accuracy_with_undecided() const noexcept {
+    const std::size_t n = cells_scored + undecided_ground + undecided_nonground;
+    return n == 0 ? 0.0 : static_cast<double>(cells_right) / static_cast<double>(n);
   }
 };
 

@@ -127,12 +127,13 @@ int run_build(const BuildOptions& o) {
   std::printf("  voxels %llu (%llu transient removed)\n", static_cast<unsigned long long>(st.voxels),
               static_cast<unsigned long long>(st.voxels_transient));
   std::printf("  cells ground %llu, non-ground %llu, mixed %llu, interpolated %llu, boundary %llu; ledges %llu, "
-              "refilled %llu, far scraps %llu, crest rows %llu, toe rows %llu\n",
+              "refilled %llu, far scraps %llu, crest rows %llu, toe rows %llu; undecided (left unknown) %llu\n",
               static_cast<unsigned long long>(st.cells_ground), static_cast<unsigned long long>(st.cells_nonground),
               static_cast<unsigned long long>(st.cells_mixed), static_cast<unsigned long long>(st.cells_interpolated),
               static_cast<unsigned long long>(st.cells_boundary), static_cast<unsigned long long>(st.ledges),
               static_cast<unsigned long long>(st.cells_refilled), static_cast<unsigned long long>(st.cells_scraps),
-              static_cast<unsigned long long>(st.cells_crest), static_cast<unsigned long long>(st.cells_toe));
+              static_cast<unsigned long long>(st.cells_crest), static_cast<unsigned long long>(st.cells_toe),
+              static_cast<unsigned long long>(st.cells_undecided));
   std::printf("  tiles %llu; times: accumulate %.1f s, label %.1f s, write %.1f s\n",
               static_cast<unsigned long long>(st.tiles), secs(t0, t1), secs(t1, t2), secs(t2, t3));
   if (st.frames_without_pose > 0) {
@@ -217,6 +218,10 @@ void add_map_command(CLI::App& app) {
                 " %zu in the ignore band or unseen)\n",
                 100.0 * s.accuracy(), s.cells_right, s.cells_scored, s.ground_as_nonground, s.nonground_as_ground,
                 s.cells_ignored);
+    std::printf("  undecided %zu (seen in too few level points, left unknown: truth ground %zu, non-ground %zu);"
+                " counted as wrong, cells right %.3f %%\n",
+                s.undecided_ground + s.undecided_nonground, s.undecided_ground, s.undecided_nonground,
+                100.0 * s.accuracy_with_undecided());
     std::printf("  boundary error median %.3f m, p95 %.3f m over %zu points near a true road edge (%zu others:"
                 " walls, drops); true edge covered %.1f %%\n",
                 s.boundary_median, s.boundary_p95, s.boundary_points, s.boundary_far, 100.0 * s.edge_covered);

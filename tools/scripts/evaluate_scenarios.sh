@@ -27,19 +27,20 @@ for sc in "${scenarios[@]}"; do
   "$pitseg" map score "$dir/map" --truth "$dir/survey/truth" > "$dir.score.txt"
   "$pitseg" run "$dir/live" --map "$dir/map" --out "$dir/labels" --quiet > "$dir.run.txt"
   "$pitseg" eval --pred "$dir/labels" --recording "$dir/live" --csv "$dir.eval.csv" > "$dir.eval.txt"
-  cells=$(sed -n 's/.*cells right \([0-9.]*\) %.*/\1/p' "$dir.score.txt")
+  cells=$(sed -n 's/^  cells right \([0-9.]*\) %.*/\1/p' "$dir.score.txt")
+  undecided=$(sed -n 's/^  undecided \([0-9]*\) .*/\1/p' "$dir.score.txt")
   bnd=$(sed -n 's/.*boundary error median \([0-9.]*\) m, p95 \([0-9.]*\) m.*/\1 \2/p' "$dir.score.txt")
   a=$(awk -F, '$1=="A" && $2=="pooled" {printf "%.2f %.2f", $12*100, $13*100}' "$dir.eval.csv")
   b=$(awk -F, '$1=="B" && $2=="pooled" {printf "%.2f %.2f", $12*100, $13*100}' "$dir.eval.csv")
   t=$(awk '$1=="total" {print $2, $3}' "$dir.run.txt")
   fb=$(grep -c "fallback:" "$dir.run.txt" || true)
-  summary+=("$(printf '| %-18s | %8s | %11s | %7s | %7s | %7s | %7s | %9s |' "$name" "$cells" "$bnd" \
+  summary+=("$(printf '| %-18s | %8s | %9s | %11s | %7s | %7s | %7s | %7s | %9s |' "$name" "$cells" "$undecided" "$bnd" \
     $(echo "$a") $(echo "$b") "$(echo "$t" | cut -d' ' -f1)")")
 done
 echo
-printf '| %-18s | %8s | %11s | %7s | %7s | %7s | %7s | %9s |\n' scenario "map ok%" "bnd med/p95" \
+printf '| %-18s | %8s | %9s | %11s | %7s | %7s | %7s | %7s | %9s |\n' scenario "map ok%" "undecided" "bnd med/p95" \
   "A R_TP%" "A R_FP%" "B R_TP%" "B R_FP%" "median ms"
-printf '|%s|\n' "--------------------|----------|-------------|---------|---------|---------|---------|-----------"
+printf '|%s|\n' "--------------------|----------|-----------|-------------|---------|---------|---------|---------|-----------"
 printf '%s\n' "${summary[@]}"
 echo
 echo "details in $out/*.txt"

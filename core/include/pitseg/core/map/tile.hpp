@@ -12,7 +12,7 @@ namespace pitseg::core {
 
 /// What the map knows about a cell.
 enum class CellClass : std::uint8_t {
-  kUnknown = 0,    ///< never observed
+  kUnknown = 0,    ///< never observed, or seen in too few level points to decide (count > 0)
   kGround = 1,     ///< only ground
   kNonGround = 2,  ///< only non-ground (berm, wall, pile, parked object)
   kMixed = 3,      ///< ground with non-ground above it (berm toe, overhang)

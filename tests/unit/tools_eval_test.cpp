@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -363,6 +364,40 @@ TEST(EvaluateFolders, HandMadeSetExactCounts) {
   EXPECT_EQ(check_gates(k, {std::nullopt, 0.1, Scope::kRoi}),
             "gate failed: --max-rfp: no non-ground points scored in (A) inside true road\n");
   EXPECT_EQ(check_gates(k, {0.5, 0.5, Scope::kAll}), "");  // B: pred kG kG kN kN -> 1/2, 1/2
+}
+
+// --errors-csv: one row per wrongly labelled scored point, FN and FP, with the truth semantic
+// and the whole predicted byte; the hand-made set has 3 FN and 3 FP over all points.
+TEST(EvaluateFolders, ErrorsCsvListsEveryWrongPoint) {
+  TempDir dir("errors_csv");
+  write_hand_made(dir);
+  FolderEvalOptions o = opts(dir / "pred", dir / "truth", std::nullopt);
+  o.errors_csv = dir / "errors.csv";
+  const EvalReport r = evaluate_folders(o);
+  std::ifstream in(o.errors_csv);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "truth_frame,index,x,y,z,range,truth_class,semantic,true_road,pred_label,error");
+  std::size_t fn = 0, fp = 0, road = 0;
+  while (std::getline(in, line)) {
+    const bool is_fn = line.size() > 3 && line.compare(line.size() - 3, 3, ",FN") == 0;
+    const bool is_fp = line.size() > 3 && line.compare(line.size() - 3, 3, ",FP") == 0;
+    EXPECT_TRUE(is_fn || is_fp) << line;
+    fn += is_fn ? 1 : 0;
+    fp += is_fp ? 1 : 0;
+    // Without a pcap there are no coordinates.
+    EXPECT_NE(line.find(",nan,nan,nan,"), std::string::npos) << line;
+    std::stringstream ss(line);
+    std::string f[11];
+    for (auto& x : f) std::getline(ss, x, ',');
+    EXPECT_EQ(f[6], is_fn ? "1" : "2") << line;
+    road += f[8] == "1" ? 1 : 0;
+  }
+  const auto all = r.pooled.pooled(Scope::kAll);
+  const auto roi = r.pooled.pooled(Scope::kRoi);
+  EXPECT_EQ(fn, all.fn);
+  EXPECT_EQ(fp, all.fp);
+  EXPECT_EQ(road, roi.fn + roi.fp);
 }
 
 TEST(EvaluateFolders, WithoutRangesSkipsBands) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <fstream>
 #include <limits>
 #include <stdexcept>
 #include <string_view>
@@ -215,8 +216,14 @@ EvalReport evaluate_folders(const FolderEvalOptions& o) {
   std::vector<std::uint16_t> sem;
   std::vector<float> range;
 
+  std::ofstream errors;
+  if (!o.errors_csv.empty()) {
+    errors.open(o.errors_csv);
+    if (!errors) throw std::runtime_error(o.errors_csv.string() + ": cannot create");
+    errors << "truth_frame,index,x,y,z,range,truth_class,semantic,true_road,pred_label,error\n";
+  }
   auto score_pair = [&](const FramePair& pair, const std::vector<float>* lidar_range,
-                        const std::string& lidar_what) {
+                        const std::string& lidar_what, const core::FrameView* points = nullptr) {
     pred.read_labels(pair.pred_frame, p_labels);
     truth.read_labels(pair.truth_frame, t_labels);
     if (p_labels.size() != t_labels.size()) {
@@ -245,6 +252,23 @@ EvalReport evaluate_folders(const FolderEvalOptions& o) {
     if (const FrameRecord* pr = pred.find(pair.pred_frame)) {
       fr.fallback = pr->fallback;
       fr.registration = pr->registration;
+    }
+    if (errors.is_open()) {
+      constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+      for (std::size_t i = 0; i < t_labels.size(); ++i) {
+        const unsigned tc = t_labels[i] & 0x03U, pc = p_labels[i] & 0x03U;
+        if (tc != 1 && tc != 2) continue;             // no return or ignored in the truth
+        if ((tc == 1) == (pc == 1)) continue;         // right (0 / 3 count as non-ground)
+        const bool have = points != nullptr && i < points->size();
+        char line[256];
+        std::snprintf(line, sizeof line, "%llu,%zu,%.3f,%.3f,%.3f,%.3f,%u,%u,%d,%u,%s\n",
+                      static_cast<unsigned long long>(pair.truth_frame), i,
+                      static_cast<double>(have ? points->x[i] : kNaN), static_cast<double>(have ? points->y[i] : kNaN),
+                      static_cast<double>(have ? points->z[i] : kNaN),
+                      static_cast<double>(r != nullptr ? (*r)[i] : kNaN), tc, sem.empty() ? 0U : unsigned{sem[i]},
+                      (t_labels[i] & 0x80U) != 0 ? 1 : 0, unsigned{p_labels[i]}, tc == 1 ? "FN" : "FP");
+        errors << line;
+      }
     }
     scorer.score(std::move(fr), p_labels, t_labels, sem,
                  r != nullptr ? std::span<const float>(*r) : std::span<const float>());
@@ -291,8 +315,9 @@ EvalReport evaluate_folders(const FolderEvalOptions& o) {
         return true;
       }
       point_ranges(f.view(), lidar_range);
+      const core::FrameView view = f.view();
       score_pair(pairs[k], &lidar_range,
-                 o.lidar->string() + " frame " + std::to_string(f.meta.sequence));
+                 o.lidar->string() + " frame " + std::to_string(f.meta.sequence), &view);
       done[k] = true;
       return true;
     });
@@ -311,6 +336,7 @@ EvalReport evaluate_folders(const FolderEvalOptions& o) {
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     if (!done[k]) score_pair(pairs[k], nullptr, "");
   }
+  if (errors.is_open() && !errors.flush()) throw std::runtime_error(o.errors_csv.string() + ": write failed");
   std::sort(
       report.frames.begin(), report.frames.end(),
       [](const FrameResult& a, const FrameResult& b) { return a.truth_frame < b.truth_frame; });

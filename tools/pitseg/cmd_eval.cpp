@@ -32,6 +32,7 @@ struct EvalOptions {
   std::string csv;
   std::string json;
   std::string frames_csv;
+  std::string errors_csv;
   std::size_t worst = 5;
   std::optional<double> min_rtp;
   std::optional<double> max_rfp;
@@ -53,6 +54,9 @@ int run_eval(const EvalOptions& o) {
   if (!o.kitti.empty()) {
     if (!o.truth.empty() || !o.recording.empty() || !o.lidar.empty()) {
       throw std::invalid_argument("--kitti does not mix with --truth, --recording or --lidar");
+    }
+    if (!o.errors_csv.empty()) {
+      throw std::invalid_argument("--errors-csv is for label folders (--truth or --recording), not --kitti");
     }
     if (o.kitti_labels.empty()) throw std::invalid_argument("--kitti needs --kitti-labels");
     const auto protocol = parse_kitti_protocol(o.protocol);
@@ -96,6 +100,7 @@ int run_eval(const EvalOptions& o) {
     fo.match.tolerance_us = std::llround(o.tolerance_ms * 1000.0);
     fo.msop_port = o.msop_port;
     fo.difop_port = o.difop_port;
+    fo.errors_csv = o.errors_csv;
     report = evaluate_folders(fo);
   }
 
@@ -172,6 +177,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--csv", o->csv, "write the pooled, per-class and per-band tables as CSV");
   cmd->add_option("--json", o->json, "write the whole report as JSON");
   cmd->add_option("--frames-csv", o->frames_csv, "write one row of metrics per frame");
+  cmd->add_option("--errors-csv", o->errors_csv,
+                  "write one row per wrongly labelled point (frame, index, sensor-frame x y z and range with "
+                  "the pcap, truth class, semantic, inside the true road, predicted label byte)");
   cmd->add_option("--worst", o->worst, "worst frames listed")->capture_default_str();
   cmd->add_option("--min-rtp", o->min_rtp, "gate: exit 2 when pooled R_TP is below (0..1)");
   cmd->add_option("--max-rfp", o->max_rfp, "gate: exit 2 when pooled R_FP is above (0..1)");

@@ -8,9 +8,11 @@
 #include <numbers>
 #include <vector>
 
+#include "pitseg/sim/object_scene.hpp"
 #include "pitseg/sim/random.hpp"
 #include "pitseg/sim/road_network.hpp"
 #include "pitseg/sim/terrain.hpp"
+#include "pitseg/sim/world.hpp"
 #include "support/sim_fixture.hpp"
 
 namespace pitseg::sim {
@@ -314,6 +316,58 @@ TEST(SimWorld, GroundMeetsTheRoadEdgeWithoutAStepAtJunctions) {
   EXPECT_GT(edges, 25);  // both corners of the T, on both roads
   // 1 cm apart on a road of a few % grade and mm roughness: anything over 2 cm is a step.
   EXPECT_LT(worst, 0.02) << "height step at a road edge near the T, m";
+}
+
+// A wall rising straight from the road edge within one 0.1 m cell: the rays that hit its face
+// nearer the road node than the wall node used to take the road's semantic and class, and on
+// narrow_curves a 9 m face read as truth road. A hit steeper than any running surface is the
+// face: non-ground, the wall's semantic. The road itself, and a pothole's 45° wall, stay ground.
+TEST(SimWorld, ACliffAtTheRoadEdgeIsNonGroundOnItsWholeFace) {
+  const Scenario sc;  // no roads, no objects
+  const RoadNetwork net(sc.roads, 1);
+  Heightfield hf(0.0, 0.0, 0.1, 40, 20);
+  for (std::size_t j = 0; j < hf.nodes_y(); ++j) {
+    for (std::size_t i = 0; i < hf.nodes_x(); ++i) {
+      const std::size_t k = hf.index(i, j);
+      const bool wall = i >= 30;
+      hf.heights()[k] = wall ? 9.0F : (i == 10 || i == 11 ? -0.1F : 0.0F);  // a pothole, 45° walls
+      hf.semantics()[k] = static_cast<std::uint8_t>(wall ? Semantic::kWall : Semantic::kRoad);
+      hf.flags()[k] = wall ? 2 : 1;
+    }
+  }
+  hf.build_mips();
+  const ObjectScene objects(sc, net, hf, 1, {}, 0.0);
+  const World world(sc, hf, objects, 1);
+  FrameObjects fo;
+  objects.prepare(0.0, 0.0, false, fo);
+  auto cast = [&](double x, double z, double dx, double dz) {
+    const double o[3] = {x, 1.0, z};
+    const double n = std::hypot(dx, dz);
+    const double d[3] = {dx / n, 0.0, dz / n};
+    WorldHit hit;
+    EXPECT_TRUE(world.cast(fo, o, d, 0.0, 100.0, 0.0, hit));
+    return hit;
+  };
+  int face = 0;
+  for (double z = 0.5; z < 8.6; z += 0.5) {  // horizontal rays onto the face between x 2.9 and 3.0
+    const WorldHit h = cast(1.5, z, 1.0, 0.0);
+    const double x = 1.5 + h.t;
+    ASSERT_GT(x, 2.9);
+    ASSERT_LT(x, 3.0 + 1e-9);
+    EXPECT_EQ(h.cls, 2) << "face at z " << z << ", x " << x;
+    EXPECT_EQ(h.semantic, Semantic::kWall) << "face at z " << z << ", x " << x;
+    face += x < 2.95 ? 1 : 0;  // nearer the road node
+  }
+  EXPECT_GT(face, 3) << "rays that hit the face's road half";
+  for (const double x : {0.5, 2.0, 2.85}) {  // straight down onto the road
+    const WorldHit h = cast(x, 5.0, 0.0, -1.0);
+    EXPECT_EQ(h.cls, 1) << "road at x " << x;
+    EXPECT_EQ(h.semantic, Semantic::kRoad);
+  }
+  for (const double x : {0.93, 0.97, 1.05, 1.13, 1.17}) {  // the pothole: walls and floor
+    const WorldHit h = cast(x, 5.0, 0.0, -1.0);
+    EXPECT_EQ(h.cls, 1) << "pothole wall at x " << x;
+  }
 }
 
 TEST(SimWorld, TerrainBuildIsThreadCountIndependent) {

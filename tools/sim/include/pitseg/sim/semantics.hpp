@@ -32,7 +32,7 @@ inline constexpr std::uint16_t kSemanticCount = 16;
 [[nodiscard]] std::string_view semantic_name(Semantic s) noexcept;
 
 /// Terrain semantics that are ground when their local slope is below the threshold
-/// (road and puddle are ground at any slope; see docs/simulator.md).
+/// (road and puddle are ground up to kRoadMaxSlopeDeg, terrain.hpp; see docs/simulator.md).
 [[nodiscard]] constexpr bool is_flat_terrain(Semantic s) noexcept {
   return s == Semantic::kRoad || s == Semantic::kShoulder || s == Semantic::kBenchFloor ||
          s == Semantic::kPuddle;

@@ -18,6 +18,11 @@
 
 namespace pitseg::sim {
 
+/// A lidar point on a road (or puddle) node is ground up to this surface slope at the hit
+/// (docs/simulator.md): pothole walls reach about 51°. A steeper hit is a cliff within one
+/// height-field cell (a wall rising from the road edge): non-ground, the face's semantic.
+inline constexpr double kRoadMaxSlopeDeg = 60.0;
+
 /// Axis-aligned rectangle in ENU metres.
 struct Bounds {
   double xmin = 0.0, ymin = 0.0, xmax = 0.0, ymax = 0.0;

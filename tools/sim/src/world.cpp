@@ -72,7 +72,7 @@ bool World::cast(const FrameObjects& frame, const double o[3], const double d[3]
   // The nearest node names what was hit, but a cell can hold a cliff: a wall rising from the road
   // edge within one cell, a 9 m face on narrow_curves. Its points nearer the road node are not the
   // running surface: steeper than any road gets, they take the face's node, the neighbour that
-  // differs most in height and is not road.
+  // differs most in height and is not road (non-ground: a wall, a berm, a bench face).
   if ((hit.semantic == Semantic::kRoad || hit.semantic == Semantic::kPuddle) && th.nz < kCosRoadMaxSlope) {
     const auto& h = terrain_.heights();
     const std::size_t nx = terrain_.nodes_x(), ny = terrain_.nodes_y();
@@ -91,8 +91,11 @@ bool World::cast(const FrameObjects& frame, const double o[3], const double d[3]
         }
       }
     }
-    hit.cls = 2;
-    if (face != th.node) hit.semantic = static_cast<Semantic>(terrain_.semantics()[face]);
+    // A step between road nodes (where two roads' profiles blend) has no face node: it stays road.
+    if (face != th.node) {
+      hit.cls = 2;
+      hit.semantic = static_cast<Semantic>(terrain_.semantics()[face]);
+    }
   }
   hit.drivable = (flags & kFlagDrivable) != 0;
   hit.reflectivity = terrain_reflectivity(hit.semantic, o[0] + th.t * d[0], o[1] + th.t * d[1]);

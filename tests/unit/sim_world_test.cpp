@@ -320,8 +320,10 @@ TEST(SimWorld, GroundMeetsTheRoadEdgeWithoutAStepAtJunctions) {
 
 // A wall rising straight from the road edge within one 0.1 m cell: the rays that hit its face
 // nearer the road node than the wall node used to take the road's semantic and class, and on
-// narrow_curves a 9 m face read as truth road. A hit steeper than any running surface is the
-// face: non-ground, the wall's semantic. The road itself, and a pothole's 45° wall, stay ground.
+// narrow_curves a 9 m face read as truth road. A hit steeper than any running surface, next to a
+// node that is not road and a cliff's rise away, is the face: non-ground, the wall's semantic,
+// not drivable. The road, a pothole's 45° walls and a 0.5 m step between road nodes (where two
+// roads' profiles blend) stay road ground.
 TEST(SimWorld, ACliffAtTheRoadEdgeIsNonGroundOnItsWholeFace) {
   const Scenario sc;  // no roads, no objects
   const RoadNetwork net(sc.roads, 1);
@@ -330,9 +332,11 @@ TEST(SimWorld, ACliffAtTheRoadEdgeIsNonGroundOnItsWholeFace) {
     for (std::size_t i = 0; i < hf.nodes_x(); ++i) {
       const std::size_t k = hf.index(i, j);
       const bool wall = i >= 30;
-      hf.heights()[k] = wall ? 9.0F : (i == 10 || i == 11 ? -0.1F : 0.0F);  // a pothole, 45° walls
+      float z = i == 10 || i == 11 ? -0.1F : 0.0F;  // a pothole, 45° walls
+      if (i >= 20) z = 0.5F;                         // a step between road nodes
+      hf.heights()[k] = wall ? 9.0F : z;
       hf.semantics()[k] = static_cast<std::uint8_t>(wall ? Semantic::kWall : Semantic::kRoad);
-      hf.flags()[k] = wall ? 2 : 1;
+      hf.flags()[k] = wall ? std::uint8_t{2} : static_cast<std::uint8_t>(1 | kFlagDrivable);
     }
   }
   hf.build_mips();
@@ -349,25 +353,25 @@ TEST(SimWorld, ACliffAtTheRoadEdgeIsNonGroundOnItsWholeFace) {
     return hit;
   };
   int face = 0;
-  for (double z = 0.5; z < 8.6; z += 0.5) {  // horizontal rays onto the face between x 2.9 and 3.0
-    const WorldHit h = cast(1.5, z, 1.0, 0.0);
-    const double x = 1.5 + h.t;
+  for (double z = 1.0; z < 8.6; z += 0.5) {  // horizontal rays onto the face between x 2.9 and 3.0
+    const WorldHit h = cast(2.5, z, 1.0, 0.0);
+    const double x = 2.5 + h.t;
     ASSERT_GT(x, 2.9);
     ASSERT_LT(x, 3.0 + 1e-9);
     EXPECT_EQ(h.cls, 2) << "face at z " << z << ", x " << x;
     EXPECT_EQ(h.semantic, Semantic::kWall) << "face at z " << z << ", x " << x;
+    EXPECT_FALSE(h.drivable) << "face at z " << z << ", x " << x;
     face += x < 2.95 ? 1 : 0;  // nearer the road node
   }
   EXPECT_GT(face, 3) << "rays that hit the face's road half";
-  for (const double x : {0.5, 2.0, 2.85}) {  // straight down onto the road
+  // Straight down: the road, the pothole (walls and floor), the step between road nodes.
+  for (const double x : {0.5, 0.93, 0.97, 1.05, 1.13, 1.17, 1.93, 1.97, 2.5, 2.85}) {
     const WorldHit h = cast(x, 5.0, 0.0, -1.0);
     EXPECT_EQ(h.cls, 1) << "road at x " << x;
-    EXPECT_EQ(h.semantic, Semantic::kRoad);
+    EXPECT_EQ(h.semantic, Semantic::kRoad) << "road at x " << x;
+    EXPECT_TRUE(h.drivable) << "road at x " << x;
   }
-  for (const double x : {0.93, 0.97, 1.05, 1.13, 1.17}) {  // the pothole: walls and floor
-    const WorldHit h = cast(x, 5.0, 0.0, -1.0);
-    EXPECT_EQ(h.cls, 1) << "pothole wall at x " << x;
-  }
+  EXPECT_LT(cast(1.95, 5.0, 0.0, -1.0).nz, 0.5) << "the step's surface is steeper than 60°";
 }
 
 TEST(SimWorld, TerrainBuildIsThreadCountIndependent) {

@@ -12,6 +12,7 @@ namespace pitseg::sim {
 namespace {
 // A terrain hit whose surface is steeper than this is no running surface (nz = cos(slope)).
 const double kCosRoadMaxSlope = std::cos(kRoadMaxSlopeDeg * std::numbers::pi / 180.0);
+const double kTanRoadMaxSlope = std::tan(kRoadMaxSlopeDeg * std::numbers::pi / 180.0);
 }  // namespace
 
 World::World(const Scenario& scenario, const Heightfield& terrain, const ObjectScene& objects,
@@ -69,35 +70,38 @@ bool World::cast(const FrameObjects& frame, const double o[3], const double d[3]
   hit.nz = th.nz;
   hit.semantic = static_cast<Semantic>(terrain_.semantics()[th.node]);
   hit.cls = flags & kFlagClassMask;
+  hit.drivable = (flags & kFlagDrivable) != 0;
   // The nearest node names what was hit, but a cell can hold a cliff: a wall rising from the road
   // edge within one cell, a 9 m face on narrow_curves. Its points nearer the road node are not the
-  // running surface: steeper than any road gets, they take the face's node, the neighbour that
-  // differs most in height and is not road (non-ground: a wall, a berm, a bench face).
+  // running surface: steeper than any road gets, they take the face's node, the neighbour that is
+  // not road and differs most in height, by a cliff's rise over the node spacing at least (a wall,
+  // a berm, a bench face): its semantic and drivable flag, non-ground (or ignore in a toe band).
+  // A step between road nodes (where two roads' profiles blend) has no such node: it stays road.
   if ((hit.semantic == Semantic::kRoad || hit.semantic == Semantic::kPuddle) && th.nz < kCosRoadMaxSlope) {
     const auto& h = terrain_.heights();
     const std::size_t nx = terrain_.nodes_x(), ny = terrain_.nodes_y();
     const std::size_t ci = th.node % nx, cj = th.node / nx;
     std::size_t face = th.node;
-    float worst = -1.0F;
+    double worst = terrain_.cell() * kTanRoadMaxSlope;
     for (std::size_t j = cj == 0 ? 0 : cj - 1; j <= std::min(cj + 1, ny - 1); ++j) {
       for (std::size_t i = ci == 0 ? 0 : ci - 1; i <= std::min(ci + 1, nx - 1); ++i) {
         const std::size_t k = terrain_.index(i, j);
         const auto sem = static_cast<Semantic>(terrain_.semantics()[k]);
         if (sem == Semantic::kRoad || sem == Semantic::kPuddle) continue;
-        const float dz = std::abs(h[k] - h[th.node]);
+        const double dz = std::abs(static_cast<double>(h[k]) - static_cast<double>(h[th.node]));
         if (dz > worst) {
           worst = dz;
           face = k;
         }
       }
     }
-    // A step between road nodes (where two roads' profiles blend) has no face node: it stays road.
     if (face != th.node) {
-      hit.cls = 2;
+      const std::uint8_t ff = terrain_.flags()[face];
       hit.semantic = static_cast<Semantic>(terrain_.semantics()[face]);
+      hit.cls = (ff & kFlagClassMask) == 3 ? 3 : 2;
+      hit.drivable = (ff & kFlagDrivable) != 0;
     }
   }
-  hit.drivable = (flags & kFlagDrivable) != 0;
   hit.reflectivity = terrain_reflectivity(hit.semantic, o[0] + th.t * d[0], o[1] + th.t * d[1]);
   hit.retro = false;
   return true;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The map builder on a short simulated survey (straight_haul, 3 s): pitseg sim -> pitseg map build
 # -> pitseg map score against the simulator's truth. Guards the map's quality, not a tuned figure:
-# cells right >= 99 %, boundary points within 1 m of >= 85 % of the true road edge (75 % before
+# cells right >= 99 % (also with the cells left undecided counted as wrong), boundary points within 1 m of >= 85 % of the true road edge (75 % before
 # the builder closed gaps in its boundary lines; 89 % after), boundary error median <= 0.3 m.
 #   tests/integration/map_quality.sh <pitseg> <source dir> <scratch dir>
 set -euo pipefail
@@ -13,13 +13,15 @@ short_survey "$pitseg" "$src" "$out"
 score=$("$pitseg" map score "$out/map" --truth "$out/survey/truth")
 echo "$score"
 cells=$(echo "$score" | sed -n 's/^  cells right \([0-9.]*\) %.*/\1/p')
+strict=$(echo "$score" | sed -n 's/^  undecided .*counted as wrong, cells right \([0-9.]*\) %.*/\1/p')
 median=$(echo "$score" | sed -n 's/.*boundary error median \([0-9.]*\) m.*/\1/p')
 covered=$(echo "$score" | sed -n 's/.*true edge covered \([0-9.]*\) %.*/\1/p')
-[ -n "$cells" ] && [ -n "$median" ] && [ -n "$covered" ] || { echo "FAIL: could not read the score"; exit 1; }
-awk -v c="$cells" -v m="$median" -v e="$covered" 'BEGIN {
+[ -n "$cells" ] && [ -n "$strict" ] && [ -n "$median" ] && [ -n "$covered" ] || { echo "FAIL: could not read the score"; exit 1; }
+awk -v c="$cells" -v u="$strict" -v m="$median" -v e="$covered" 'BEGIN {
   bad = 0
   if (c < 99.0) { print "FAIL: cells right " c " % < 99 %"; bad = 1 }
+  if (u < 99.0) { print "FAIL: cells right with the undecided counted as wrong " u " % < 99 %"; bad = 1 }
   if (e < 85.0) { print "FAIL: true road edge covered " e " % < 85 % (gaps in the boundary lines)"; bad = 1 }
   if (m > 0.3) { print "FAIL: boundary error median " m " m > 0.3 m"; bad = 1 }
   exit bad }'
-echo "PASS: cells right $cells %, edge covered $covered %, boundary median $median m"
+echo "PASS: cells right $cells % ($strict % with the undecided counted as wrong), edge covered $covered %, boundary median $median m"

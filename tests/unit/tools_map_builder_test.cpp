@@ -416,7 +416,16 @@ TEST(MapBuilder, AFewLevelPointsThatNoRuleMadeGroundLeaveTheCellUnknown) {
   for (float x = 24.25F; x < 27.0F; x += 0.5F) {
     for (float y = -3.75F; y < 0.0F; y += 0.5F) pts.emplace_back(x, y, -1.2F * (x - 24.0F));
   }
+  // Beside the strip: a cell seen in 4 level points (enough to decide), and one whose 2 points
+  // span more than a step (structure seen): both non-ground still.
+  for (const float dx : {0.1F, 0.4F}) {
+    for (const float dy : {0.1F, 0.4F}) pts.emplace_back(30.0F + dx, 2.0F + dy, 0.01F);
+  }
+  pts.emplace_back(31.1F, 2.1F, 0.01F);
+  pts.emplace_back(31.4F, 2.4F, 0.4F);
   const auto b = build(pts, {0.0, 0.0, 3.0});
+  EXPECT_EQ(cell(b, 30.25, 2.25).cls, core::CellClass::kNonGround) << "4 level points";
+  EXPECT_EQ(cell(b, 31.25, 2.25).cls, core::CellClass::kNonGround) << "2 points a step apart";
   for (const double x : {30.25, 31.75}) {
     for (const double y : {2.75, 3.75}) {
       EXPECT_EQ(cell(b, x, y).cls, core::CellClass::kUnknown) << "the far scrap, x = " << x << ", y = " << y;

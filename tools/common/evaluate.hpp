@@ -83,8 +83,8 @@ struct FolderEvalOptions {
   std::uint16_t difop_port = 7788;             ///< for lidar
   MatchOptions match;
   /// When not empty: one row per wrongly labelled scored point (frame, index, sensor-frame x y z
-  /// and range when `lidar` is given, truth class and semantic, inside the true road, the
-  /// predicted label byte), to see where the errors are.
+  /// when `lidar` is given, the range (from `lidar` or the truth's .range files), truth class and
+  /// semantic, inside the true road, the predicted label byte), to see where the errors are.
   std::filesystem::path errors_csv;
 };
 

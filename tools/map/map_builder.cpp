@@ -835,11 +835,11 @@ void MapBuilder::Impl::undecided() {
   // too small for a region and too far from accepted ground), not for structure seen in it. Its
   // class is left unknown, so the live scan judges its points from the nearest mapped ground, as
   // off the map; called non-ground, every live road point there was. A face seen in a point or
-  // two has lower terrain beside it (the face below), a crest too: those stay non-ground.
+  // two has lower terrain beside it (the face below), a crest too: those stay non-ground. (A
+  // non-ground cell has no ground plane, so boundaries() never made it a road edge.)
   for (Cell& cl : cells) {
     if (cl.cls != static_cast<std::uint8_t>(core::CellClass::kNonGround) || cl.ground_region) continue;
     if (cl.pts.size() >= config.min_decided_points || cl.zhigh - cl.zlow >= config.max_step) continue;
-    if ((cl.flags & core::kCellBoundary) != 0) continue;
     bool falls = false;
     for (int dy = -2; dy <= 2 && !falls; ++dy) {
       for (int dx = -2; dx <= 2; ++dx) {

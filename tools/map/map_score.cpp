@@ -103,6 +103,7 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
         if (cls == core::CellClass::kUnknown) {  // seen, undecided
           if (tl == 1) ++s.undecided_ground;
           if (tl == 2) ++s.undecided_nonground;
+          if (tl != 1 && tl != 2) ++s.cells_ignored;
           continue;
         }
         if (tl != 1 && tl != 2) {

@@ -178,8 +178,8 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--json", o->json, "write the whole report as JSON");
   cmd->add_option("--frames-csv", o->frames_csv, "write one row of metrics per frame");
   cmd->add_option("--errors-csv", o->errors_csv,
-                  "write one row per wrongly labelled point (frame, index, sensor-frame x y z and range with "
-                  "the pcap, truth class, semantic, inside the true road, predicted label byte)");
+                  "write one row per wrongly labelled point (frame, index, sensor-frame x y z with the pcap, "
+                  "range, truth class, semantic, inside the true road, predicted label byte)");
   cmd->add_option("--worst", o->worst, "worst frames listed")->capture_default_str();
   cmd->add_option("--min-rtp", o->min_rtp, "gate: exit 2 when pooled R_TP is below (0..1)");
   cmd->add_option("--max-rfp", o->max_rfp, "gate: exit 2 when pooled R_FP is above (0..1)");

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The map builder on a short simulated survey (straight_haul, 3 s): pitseg sim -> pitseg map build
 # -> pitseg map score against the simulator's truth. Guards the map's quality, not a tuned figure:
-# cells right >= 99 % (also with the cells left undecided counted as wrong), boundary points within 1 m of >= 85 % of the true road edge (75 % before
-# the builder closed gaps in its boundary lines; 89 % after), boundary error median <= 0.3 m.
+# cells right >= 99 % (also with the cells left undecided counted as wrong), boundary points
+# within 1 m of >= 85 % of the true road edge (75 % before the builder closed gaps in its
+# boundary lines; 89 % after), boundary error median <= 0.3 m.
 #   tests/integration/map_quality.sh <pitseg> <source dir> <scratch dir>
 set -euo pipefail
 pitseg=$1

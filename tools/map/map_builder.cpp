@@ -8,6 +8,7 @@
 #include <numbers>
 #include <unordered_map>
 #include <unordered_set>
+#include <utility>
 
 #include "pitseg/core/deskew.hpp"
 
@@ -132,6 +133,20 @@ struct MapBuilder::Impl {
   void boundaries();
   void fill_holes();
   void undecided();
+  // Whether terrain within two cells of cl lies higher (first) or lower (second) by more than
+  // max_step: a toe or a rise beside it, a crest or a face below it.
+  std::pair<bool, bool> rise_fall_near(const Cell& cl) {
+    bool up = false, down = false;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+        if (nb == nullptr) continue;
+        up = up || nb->zlow > cl.zlow + config.max_step;
+        down = down || nb->zlow < cl.zlow - config.max_step;
+      }
+    }
+    return {up, down};
+  }
   void make_tiles();
 };
 
@@ -498,15 +513,7 @@ void MapBuilder::Impl::extend_ground() {
   for (std::uint32_t k = 0; k < cells.size(); ++k) {
     const Cell& cl = cells[k];
     if (cl.ground_region || cl.zhigh - cl.zlow >= config.max_step) continue;  // every cell has points
-    bool up = false, down = false;
-    for (int dy = -2; dy <= 2 && !up; ++dy) {
-      for (int dx = -2; dx <= 2; ++dx) {
-        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
-        if (nb == nullptr) continue;
-        up = up || nb->zlow > cl.zlow + config.max_step;
-        down = down || nb->zlow < cl.zlow - config.max_step;
-      }
-    }
+    const auto [up, down] = rise_fall_near(cl);
     if (up) {
       // The road's last row at a toe: terrain rises within two cells, yet all the cell's points
       // lie within the ground band of two or more ground cells beside it. Seen in a point or two,
@@ -840,17 +847,7 @@ void MapBuilder::Impl::undecided() {
   for (Cell& cl : cells) {
     if (cl.cls != static_cast<std::uint8_t>(core::CellClass::kNonGround) || cl.ground_region) continue;
     if (cl.pts.size() >= config.min_decided_points || cl.zhigh - cl.zlow >= config.max_step) continue;
-    bool falls = false;
-    for (int dy = -2; dy <= 2 && !falls; ++dy) {
-      for (int dx = -2; dx <= 2; ++dx) {
-        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
-        if (nb != nullptr && nb->zlow < cl.zlow - config.max_step) {
-          falls = true;
-          break;
-        }
-      }
-    }
-    if (falls) continue;
+    if (rise_fall_near(cl).second) continue;
     cl.cls = static_cast<std::uint8_t>(core::CellClass::kUnknown);
     ++stats.cells_undecided;
   }

@@ -100,14 +100,12 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
         const double x = (static_cast<double>(k.tx) * t.cells + cx + 0.5) * cell;
         const double y = (static_cast<double>(k.ty) * t.cells + cy + 0.5) * cell;
         const std::uint8_t tl = truth.label_at(x, y) & 0x03;
-        if (cls == core::CellClass::kUnknown) {  // seen, undecided
-          if (tl == 1) ++s.undecided_ground;
-          if (tl == 2) ++s.undecided_nonground;
-          if (tl != 1 && tl != 2) ++s.cells_ignored;
-          continue;
-        }
         if (tl != 1 && tl != 2) {
           ++s.cells_ignored;
+          continue;
+        }
+        if (cls == core::CellClass::kUnknown) {  // seen, undecided
+          ++(tl == 1 ? s.undecided_ground : s.undecided_nonground);
           continue;
         }
         const bool map_ground = cls == core::CellClass::kGround;

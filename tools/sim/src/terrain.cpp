@@ -502,7 +502,7 @@ std::unique_ptr<Heightfield> TerrainModel::build(const Bounds& bounds, double ce
       const std::size_t k = hf->index(i, j);
       const auto sem = static_cast<Semantic>(ss[k]);
       std::uint8_t cls = 2;
-      if (sem == Semantic::kRoad || sem == Semantic::kPuddle) {
+      if (is_running_surface(sem)) {
         cls = 1;
       } else if (is_flat_terrain(sem)) {
         cls = node_gradient(*hf, i, j) < max_grad ? 1 : 2;

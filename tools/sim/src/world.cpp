@@ -77,7 +77,7 @@ bool World::cast(const FrameObjects& frame, const double o[3], const double d[3]
   // not road and differs most in height, by a cliff's rise over the node spacing at least (a wall,
   // a berm, a bench face): its semantic and drivable flag, non-ground (or ignore in a toe band).
   // A step between road nodes (where two roads' profiles blend) has no such node: it stays road.
-  if ((hit.semantic == Semantic::kRoad || hit.semantic == Semantic::kPuddle) && th.nz < kCosRoadMaxSlope) {
+  if (is_running_surface(hit.semantic) && th.nz < kCosRoadMaxSlope) {
     const auto& h = terrain_.heights();
     const std::size_t nx = terrain_.nodes_x(), ny = terrain_.nodes_y();
     const std::size_t ci = th.node % nx, cj = th.node / nx;
@@ -86,8 +86,7 @@ bool World::cast(const FrameObjects& frame, const double o[3], const double d[3]
     for (std::size_t j = cj == 0 ? 0 : cj - 1; j <= std::min(cj + 1, ny - 1); ++j) {
       for (std::size_t i = ci == 0 ? 0 : ci - 1; i <= std::min(ci + 1, nx - 1); ++i) {
         const std::size_t k = terrain_.index(i, j);
-        const auto sem = static_cast<Semantic>(terrain_.semantics()[k]);
-        if (sem == Semantic::kRoad || sem == Semantic::kPuddle) continue;
+        if (is_running_surface(static_cast<Semantic>(terrain_.semantics()[k]))) continue;
         const double dz = std::abs(static_cast<double>(h[k]) - static_cast<double>(h[th.node]));
         if (dz > worst) {
           worst = dz;

@@ -31,6 +31,11 @@ inline constexpr std::uint16_t kSemanticCount = 16;
 
 [[nodiscard]] std::string_view semantic_name(Semantic s) noexcept;
 
+/// The road's running surface (puddles lie on it): ground up to kRoadMaxSlopeDeg (terrain.hpp).
+[[nodiscard]] constexpr bool is_running_surface(Semantic s) noexcept {
+  return s == Semantic::kRoad || s == Semantic::kPuddle;
+}
+
 /// Terrain semantics that are ground when their local slope is below the threshold
 /// (road and puddle are ground up to kRoadMaxSlopeDeg, terrain.hpp; see docs/simulator.md).
 [[nodiscard]] constexpr bool is_flat_terrain(Semantic s) noexcept {

@@ -58,7 +58,7 @@ endif()
 # The offline map builder's labelling rules on small synthetic surveys.
 if(TARGET pitseg_tools)
   pitseg_test(pitseg_unit_tools_map
-    SOURCES tools_map_builder_test.cpp
+    SOURCES tools_map_builder_test.cpp tools_map_io_test.cpp
     DEPS pitseg::pitseg_tools
     LABELS unit)
 endif()

@@ -79,7 +79,10 @@ MapSummary summarise_map(const std::string& folder, const config::MapFolderInfo&
     s.max_y = std::max(s.max_y, y0 + size);
     for (std::size_t i = 0; i < t.size(); ++i) {
       const auto c = static_cast<core::CellClass>(t.cell_class[i]);
-      if (c == core::CellClass::kUnknown) continue;
+      if (c == core::CellClass::kUnknown) {
+        if (t.count[i] > 0) ++s.cells_undecided;
+        continue;
+      }
       ++s.cells_known;
       if (c == core::CellClass::kGround) ++s.cells_ground;
       if (c == core::CellClass::kNonGround) ++s.cells_nonground;
@@ -94,6 +97,10 @@ MapSummary summarise_map(const std::string& folder, const config::MapFolderInfo&
   if (s.min_z > s.max_z) s.min_z = s.max_z = 0;
   return s;
 }
+
+namespace {
+constexpr std::uint8_t kUndecided = 255;  // the picture's class for a seen cell left unknown
+}  // namespace
 
 void render_map_png(const std::string& folder, const config::MapFolderInfo& info,
                     const std::string& png, int ppc) {
@@ -118,12 +125,12 @@ void render_map_png(const std::string& folder, const config::MapFolderInfo& info
     for (std::uint32_t cy = 0; cy < t.cells; ++cy) {
       for (std::uint32_t cx = 0; cx < t.cells; ++cx) {
         const std::size_t i = std::size_t{cy} * t.cells + cx;
-        if (t.cell_class[i] == 0) continue;
+        if (t.cell_class[i] == 0 && t.count[i] == 0) continue;  // never seen
         const int px = ox + static_cast<int>(cx);
         const int py = h - 1 - (oy + static_cast<int>(cy));  // north up
         if (px < 0 || py < 0 || px >= w || py >= h) continue;
         height.at<float>(py, px) = std::isnan(t.ground_z[i]) ? t.z_max[i] : t.ground_z[i];
-        cls.at<std::uint8_t>(py, px) = t.cell_class[i];
+        cls.at<std::uint8_t>(py, px) = t.cell_class[i] == 0 ? kUndecided : t.cell_class[i];
         flags.at<std::uint8_t>(py, px) = t.flags[i];
       }
     }
@@ -144,6 +151,7 @@ void render_map_png(const std::string& folder, const config::MapFolderInfo& info
       if (c == 1) col = cv::Vec3b(static_cast<uchar>(base * 0.55), static_cast<uchar>(std::min(255, base + 20)), static_cast<uchar>(base * 0.55));
       if (c == 2) col = cv::Vec3b(static_cast<uchar>(base * 0.45), static_cast<uchar>(base * 0.45), static_cast<uchar>(std::min(255, base + 30)));
       if (c == 3) col = cv::Vec3b(static_cast<uchar>(base * 0.4), static_cast<uchar>(std::min(255, base + 10)), static_cast<uchar>(std::min(255, base + 10)));
+      if (c == kUndecided) col = cv::Vec3b(static_cast<uchar>(std::min(255, base + 30)), static_cast<uchar>(base * 0.45), static_cast<uchar>(std::min(255, base + 30)));
       for (int k = 0; k < 3; ++k) col[k] = static_cast<uchar>(col[k] * shade);
       if ((flags.at<std::uint8_t>(y, x) & core::kCellInterpolated) != 0) col = cv::Vec3b(200, 120, 60);
       if ((flags.at<std::uint8_t>(y, x) & core::kCellBoundary) != 0) col = cv::Vec3b(0, 230, 255);
@@ -156,9 +164,9 @@ void render_map_png(const std::string& folder, const config::MapFolderInfo& info
   const int bar = static_cast<int>(50.0 / cell * ppc);
   cv::rectangle(out, cv::Point(10, out.rows - 40), cv::Point(10 + bar, out.rows - 34), cv::Scalar(255, 255, 255), cv::FILLED);
   cv::putText(out, "50 m", cv::Point(10, out.rows - 44), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1);
-  const char* names[] = {"ground", "non-ground", "mixed", "boundary", "interpolated"};
-  const cv::Scalar colours[] = {{60, 200, 60}, {60, 60, 220}, {60, 190, 190}, {0, 230, 255}, {200, 120, 60}};
-  for (int i = 0; i < 5; ++i) {
+  const char* names[] = {"ground", "non-ground", "mixed", "boundary", "interpolated", "undecided (seen, unknown)"};
+  const cv::Scalar colours[] = {{60, 200, 60}, {60, 60, 220}, {60, 190, 190}, {0, 230, 255}, {200, 120, 60}, {220, 80, 220}};
+  for (int i = 0; i < 6; ++i) {
     cv::rectangle(out, cv::Point(10, 10 + 18 * i), cv::Point(24, 24 + 18 * i), colours[i], cv::FILLED);
     cv::putText(out, names[i], cv::Point(30, 22 + 18 * i), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1);
   }

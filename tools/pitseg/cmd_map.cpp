@@ -157,6 +157,8 @@ int run_info(const std::string& folder) {
               "(%zu boundary points)\n",
               s.cells_known, s.cells_ground, s.cells_nonground, s.cells_mixed, s.cells_interpolated,
               s.cells_boundary, s.boundary_points);
+  std::printf("  cells undecided %zu (seen in too few points for a class, left unknown: judged as off the map)\n",
+              s.cells_undecided);
   for (const auto& in : info.inputs) std::printf("  input %s\n", in.c_str());
   for (const auto& [k, v] : info.build) std::printf("  %s: %s\n", k.c_str(), v.c_str());
   for (const auto& e : s.errors) std::printf("  ERROR %s\n", e.c_str());

@@ -28,6 +28,9 @@ const char* to_string(FallbackReason r) noexcept {
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::size_t kMaxBoundary = 40'000;
+// Cells holding low non-ground points, listed per frame for the feet's support test; past
+// this many, a trigger in an unlisted cell is taken as supported (the rule without the test).
+constexpr std::size_t kMaxFootCells = 16'384;
 // continue_ground()'s azimuth sectors at most (its sectors are 0.05° wide or wider).
 constexpr std::size_t kMaxSectors = 7'201;
 // continue_ground()'s lateral pass reads at most this many walk entries on either side of a
@@ -45,6 +48,57 @@ FallbackConfig fallback_config(const SegmenterConfig& c, const Rig& r) {
 }
 
 namespace {
+/// Frame-local per-cell lists keyed by the cell (RuntimeCell has room for one list head, the
+/// ground points'): an open-addressing table of fixed capacity, allocated once. A cell that
+/// finds the table full has no list (head() returns nullptr).
+class CellLists {
+ public:
+  explicit CellLists(std::size_t max_cells) {
+    std::size_t n = 1;
+    while (n < 2 * max_cells) n <<= 1;
+    keys_.assign(n, nullptr);
+    heads_.assign(n, 0);
+    used_.reserve(max_cells);
+    max_cells_ = max_cells;
+    mask_ = n - 1;
+  }
+  void clear() noexcept {
+    for (std::size_t slot : used_) keys_[slot] = nullptr;
+    used_.clear();
+  }
+  /// The cell's head (1 + a point index, 0: empty), created empty; nullptr when full.
+  std::uint32_t* head(const RuntimeCell* c) noexcept {
+    std::size_t slot = hash(c);
+    while (keys_[slot] != nullptr && keys_[slot] != c) slot = (slot + 1) & mask_;
+    if (keys_[slot] == nullptr) {
+      if (used_.size() == max_cells_) return nullptr;
+      keys_[slot] = c;
+      heads_[slot] = 0;
+      used_.push_back(slot);
+    }
+    return &heads_[slot];
+  }
+  /// The cell's head, 0 when it has no list.
+  [[nodiscard]] std::uint32_t find(const RuntimeCell* c) const noexcept {
+    std::size_t slot = hash(c);
+    while (keys_[slot] != nullptr) {
+      if (keys_[slot] == c) return heads_[slot];
+      slot = (slot + 1) & mask_;
+    }
+    return 0;
+  }
+
+ private:
+  [[nodiscard]] std::size_t hash(const RuntimeCell* c) const noexcept {
+    const auto v = reinterpret_cast<std::uintptr_t>(c) / sizeof(RuntimeCell);
+    return static_cast<std::size_t>(v * 0x9E3779B97F4A7C15ULL >> 20) & mask_;
+  }
+  std::vector<const RuntimeCell*> keys_;
+  std::vector<std::uint32_t> heads_;
+  std::vector<std::size_t> used_;
+  std::size_t max_cells_ = 0, mask_ = 0;
+};
+
 /// An obstacle point in the cell this frame; strong: well above the threshold.
 inline void mark_obstacle(RuntimeCell& c, std::uint32_t frame, bool strong) noexcept {
   if (c.obstacle_stamp != frame) {
@@ -77,6 +131,7 @@ struct Segmenter::Impl {
     ground_next.resize(kMaxPointsPerFrame);
     listed_cells.reserve(kMaxPointsPerFrame);
     foot_idx.reserve(kMaxPointsPerFrame);
+    foot_next.resize(kMaxPointsPerFrame);
     walk.reserve(kMaxPointsPerFrame);
     walk_open.resize(kMaxPointsPerFrame);
     sector_open.resize(kMaxSectors);
@@ -107,6 +162,10 @@ struct Segmenter::Impl {
   std::vector<std::uint32_t> ground_next;
   std::vector<RuntimeCell*> listed_cells;
   std::vector<std::uint32_t> foot_idx;
+  // The low non-ground points per cell (the links here), to find a face's next point up.
+  CellLists foot_lists{kMaxFootCells};
+  std::vector<std::uint32_t> foot_next;
+  bool foot_lists_full = false;  // this frame: a cell found no room (then every face goes on)
   struct PendingUpdate {
     MapTile* tile;
     std::uint32_t index;
@@ -218,6 +277,8 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   s.low_idx.clear();
   s.listed_cells.clear();
   s.foot_idx.clear();
+  s.foot_lists.clear();
+  s.foot_lists_full = false;
   s.pending_updates.clear();
   // Branch-free: write every index, advance only past the valid ones (NaN fails the compares).
   std::fill(labels.begin(), labels.end(), std::uint8_t{0});
@@ -455,6 +516,15 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   const float obstacle_k = bg.obstacle_k > 0.0F ? bg.obstacle_k : kOff;
   const float foot_k = feet ? bg.foot_k : kOff;
   const float low_k = std::min(obstacle_k, foot_k);
+  // A low non-ground point joins its cell's list, for the feet's face test.
+  auto list_foot = [&s](std::uint32_t i, const RuntimeCell& cell) {
+    if (std::uint32_t* head = s.foot_lists.head(&cell); head != nullptr) {
+      s.foot_next[i] = *head;
+      *head = i + 1;
+    } else {
+      s.foot_lists_full = true;
+    }
+  };
   for (std::uint32_t i : s.valid_idx) {
     const float x = s.mx[i], y = s.my[i], z = s.mz[i];
     const bool in_roi = s.roi_valid && s.roi.in_roi(x, y);
@@ -478,7 +548,10 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       if (!ground) {
         if (d > above) {
           mark_obstacle(c.rt(), s.frame_counter, d > above + obstacle_margin);
-          if (feet && d <= above + foot_max_dz) s.foot_idx.push_back(i);
+          if (feet && d <= above + foot_max_dz) {
+            s.foot_idx.push_back(i);
+            if (bg.foot_face) list_foot(i, c.rt());
+          }
         }
       } else {
         if (d > low_k * sigma) {  // high in the band: may be an obstacle's low part
@@ -542,35 +615,63 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   };
   complete_obstacles();
   // Obstacle feet: a ground point with a clearly non-ground point steeply above it, close by,
-  // lies on the obstacle's face. The disc of foot_radius (at most half a cell) meets at most four
-  // cells.
+  // lies on the obstacle's face, when the face goes on above that point. The disc of
+  // foot_radius (at most half a cell) meets at most four cells.
   auto complete_feet = [&] {
     const float r = std::min(bg.foot_radius, 0.5F * cell_size), r2 = r * r;
     const auto foot_per_m = static_cast<float>(std::tan(static_cast<double>(bg.foot_step_deg) * kDeg));
+    // The cells the disc of r around (x, y) meets, each once.
+    auto disc_cells = [&](float x, float y, RuntimeCell* (&out)[4]) {
+      int found = 0;
+      for (const float oy : {-r, r}) {
+        for (const float ox : {-r, r}) {
+          const CellRef c = map_at.cell(x + ox, y + oy);
+          if (!c.loaded()) continue;
+          RuntimeCell* rc = &c.rt();
+          if (std::find(out, out + found, rc) == out + found) out[found++] = rc;
+        }
+      }
+      return found;
+    };
+    // A face is hit line after line: over obstacle point j another low non-ground point lies
+    // within r, at most a line's spacing (max_dz) higher. A lone point low over the road is dust
+    // or spray, and the road under it stays ground.
+    auto face_goes_on = [&](std::uint32_t j, float max_dz) {
+      if (!bg.foot_face || s.foot_lists_full) return true;
+      const float qx = s.mx[j], qy = s.my[j], qz = s.mz[j];
+      RuntimeCell* cells[4];
+      const int ncells = disc_cells(qx, qy, cells);
+      for (int k = 0; k < ncells; ++k) {
+        for (std::uint32_t link = s.foot_lists.find(cells[k]); link != 0; link = s.foot_next[link - 1]) {
+          const std::uint32_t p = link - 1;
+          const float dx = s.mx[p] - qx, dy = s.my[p] - qy, dz = s.mz[p] - qz;
+          if (p != j && dx * dx + dy * dy <= r2 && dz > 0.0F && dz <= max_dz) return true;
+        }
+      }
+      return false;
+    };
     for (std::uint32_t j : s.foot_idx) {
       const float qx = s.mx[j], qy = s.my[j], qz = s.mz[j];
       // A face is hit line after line: the next point up lies about a line's spacing higher (the
       // range times the lidar's vertical step). A point farther above is something else: dust
       // over the road, a body over the wheels.
       const float max_dz = std::min(foot_max_dz, bg.foot_dz0 + std::hypot(qx - sx, qy - sy) * foot_per_m);
-      RuntimeCell* seen[4];
-      int nseen = 0;
-      for (const float oy : {-r, r}) {
-        for (const float ox : {-r, r}) {
-          const CellRef c = map_at.cell(qx + ox, qy + oy);
-          if (!c.loaded()) continue;
-          RuntimeCell* rc = &c.rt();
-          if (std::find(seen, seen + nseen, rc) != seen + nseen) continue;
-          seen[nseen++] = rc;
-          for (std::uint32_t link = rc->ground_head; link != 0; link = s.ground_next[link - 1]) {
-            const std::uint32_t p = link - 1;
-            const float dx = s.mx[p] - qx, dy = s.my[p] - qy;
-            const float h2 = dx * dx + dy * dy;
-            if (h2 > r2) continue;
-            const float dz = qz - s.mz[p];  // rise >= foot_slope x run, at most max_dz
-            if (dz <= 0.0F || dz > max_dz || dz * dz < bg.foot_slope * bg.foot_slope * h2) continue;
-            if (label_class(labels[p]) == LabelClass::kGround) join_obstacle(p, rc);
-          }
+      RuntimeCell* cells[4];
+      const int ncells = disc_cells(qx, qy, cells);
+      int face = -1;  // whether the face goes on above j: tested at j's first candidate
+      for (int k = 0; k < ncells && face != 0; ++k) {
+        RuntimeCell* rc = cells[k];
+        for (std::uint32_t link = rc->ground_head; link != 0; link = s.ground_next[link - 1]) {
+          const std::uint32_t p = link - 1;
+          const float dx = s.mx[p] - qx, dy = s.my[p] - qy;
+          const float h2 = dx * dx + dy * dy;
+          if (h2 > r2) continue;
+          const float dz = qz - s.mz[p];  // rise >= foot_slope x run, at most max_dz
+          if (dz <= 0.0F || dz > max_dz || dz * dz < bg.foot_slope * bg.foot_slope * h2) continue;
+          if (label_class(labels[p]) != LabelClass::kGround) continue;
+          if (face < 0) face = face_goes_on(j, max_dz) ? 1 : 0;
+          if (face == 0) break;
+          join_obstacle(p, rc);
         }
       }
     }

@@ -665,6 +665,74 @@ TEST(Segmenter, ObstacleFeetAreNonGroundButTheRoadUnderOverhangsAndDustIsNot) {
               any_point.near_rock_road_missed);
 }
 
+// Dust grains a hand's width over the road, close enough above the road under them to pass for
+// a face's next line up. A rock's foot has the rest of the rock's face over the obstacle point; a
+// grain has nothing over it. With that test, the road under the grains stays ground and the rocks'
+// feet are still found; without it, the road under each grain reads as an obstacle's foot.
+TEST(Segmenter, TheRoadUnderALoneDustGrainLowOverItIsNoObstaclesFoot) {
+  Scene sc;
+  // A rougher road than the other tests' (2 cm noise instead of 1): its upper tail reaches the
+  // feet's candidates (foot_k·σ_eff above the surface) as a real road's does.
+  const std::vector<Rock> rocks = add_rocks(sc, 0.02);
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  // Dust: some road points 10-14 m ahead of the sensor lifted 0.12 m (ignored by the score),
+  // above the threshold there and within a line's spacing of the road below.
+  std::vector<Eigen::Vector3d> dust;
+  std::size_t nth = 0;
+  for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+    if (sc.truth[i] != 1 || sc.frame.valid()[i] == 0) continue;
+    Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+    if (p.x() < 34.0 || p.x() > 38.0 || std::abs(p.y()) > 5.0 || ++nth % 61 != 0 || on_rock(rocks, p, 0.6)) continue;
+    p.z() += 0.12;
+    dust.push_back(p);
+    const Eigen::Vector3d l = map_from_lidar.inverse() * p;
+    sc.frame.x()[i] = float(l.x());
+    sc.frame.y()[i] = float(l.y());
+    sc.frame.z()[i] = float(l.z());
+    sc.truth[i] = 0;
+  }
+  ASSERT_GT(dust.size(), 50U);
+  struct Tally {
+    std::size_t rock = 0, rock_ground = 0;
+    std::size_t under_dust = 0, under_dust_missed = 0;  // road within 0.15 m of a grain
+  };
+  auto run = [&](float foot_radius, bool face) {
+    SegmenterConfig cfg;
+    cfg.background.foot_radius = foot_radius;
+    cfg.background.foot_face = face;
+    Tally t;
+    segment_and_visit(sc, cfg, [&](std::size_t i, const Eigen::Vector3d& p, bool ground) {
+      if (sc.truth[i] == 2 && on_rock(rocks, p, 0.05)) {
+        ++t.rock;
+        if (ground) ++t.rock_ground;
+      }
+      if (sc.truth[i] != 1) return;
+      for (const Eigen::Vector3d& d : dust) {
+        if (std::hypot(p.x() - d.x(), p.y() - d.y()) < 0.15) {
+          ++t.under_dust;
+          if (!ground) ++t.under_dust_missed;
+          break;
+        }
+      }
+    });
+    return t;
+  };
+  const BackgroundConfig defaults;
+  const Tally none = run(0.0F, true);
+  const Tally any_point_above = run(defaults.foot_radius, false);
+  const Tally on = run(defaults.foot_radius, true);
+  ASSERT_GT(none.under_dust, 500U);
+  EXPECT_GT(any_point_above.under_dust_missed, none.under_dust_missed + 20) << "the grains must be a trap";
+  EXPECT_LE(on.under_dust_missed, none.under_dust_missed + (any_point_above.under_dust_missed - none.under_dust_missed) / 10)
+      << "of " << on.under_dust << " under dust";
+  EXPECT_LE(double(on.rock_ground), 0.5 * double(none.rock_ground))
+      << "rock points labelled ground: " << none.rock_ground << " without the feet, " << on.rock_ground << " with";
+  std::printf("road under %zu grains: %zu points, missed %zu without the feet, %zu with any point above, %zu with the face"
+              " test; rock points %zu, ground %zu -> %zu (%zu with any point above)\n",
+              dust.size(), on.under_dust, none.under_dust_missed, any_point_above.under_dust_missed, on.under_dust_missed,
+              on.rock, none.rock_ground, on.rock_ground, any_point_above.rock_ground);
+}
+
 // Obstacle completion lowers the threshold next to an obstacle's body. Noisy road points just
 // over the threshold are not a body: with them counted, the road around each of them loses its
 // upper noise tail (on a real drive: around every misaligned patch and dust grain too).

@@ -47,7 +47,7 @@ struct BackgroundConfig {
   /// a steep face (a rock's or a cone's lowest centimetres, a wheel's foot). The road under an
   /// overhang (a rock's bulge, a tyre) has obstacle points above it too but lies on the surface,
   /// hence foot_k. foot_radius 0 disables it.
-  float foot_k = 1.0F;
+  float foot_k = 0.85F;
   float foot_radius = 0.15F;     ///< m (at most half a map cell); the footprint plus range noise
   float foot_slope = 1.0F;       ///< rise over run, 1 = 45°: steeper than a berm's dumped face
   /// How far above the point the obstacle point may be: foot_dz0 + its range × tan(foot_step_deg)
@@ -56,6 +56,10 @@ struct BackgroundConfig {
   float foot_dz0 = 0.05F;        ///< m
   float foot_step_deg = 0.4F;
   float foot_max_dz = 0.5F;      ///< m
+  /// The face must go on: over the obstacle point, another low non-ground point within
+  /// foot_radius, at most the same line spacing higher. A lone point low over the road (a dust
+  /// grain, spray) has none, and the road under it stays ground. false: any obstacle point will do.
+  bool foot_face = true;
 };
 
 /// Why a frame (or part of it) was labelled by the fallback.

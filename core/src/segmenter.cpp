@@ -28,8 +28,9 @@ const char* to_string(FallbackReason r) noexcept {
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::size_t kMaxBoundary = 40'000;
-// Cells holding low non-ground points, listed per frame for the feet's support test; past
-// this many, a trigger in an unlisted cell is taken as supported (the rule without the test).
+// Cells holding low non-ground points, listed per frame for the feet's face test. A frame with
+// more such cells (not seen on any drive) has no face test: every obstacle point counts, as
+// with BackgroundConfig::foot_face false.
 constexpr std::size_t kMaxFootCells = 16'384;
 // continue_ground()'s azimuth sectors at most (its sectors are 0.05° wide or wider).
 constexpr std::size_t kMaxSectors = 7'201;
@@ -501,6 +502,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   const float range_var = bg.range_sigma * bg.range_sigma;
   const bool update = !bg.frozen && bg.update_rate > 0.0F && registered;
   const bool feet = bg.foot_radius > 0.0F;
+  const bool foot_face = feet && bg.foot_face;
   const Eigen::Vector3d lidar_map = corr * (q.pose * lidar_in_vehicle);
   const auto sx = static_cast<float>(lidar_map.x());
   const auto sy = static_cast<float>(lidar_map.y());
@@ -548,10 +550,10 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       if (!ground) {
         if (d > above) {
           mark_obstacle(c.rt(), s.frame_counter, d > above + obstacle_margin);
-          if (feet && d <= above + foot_max_dz) {
-            s.foot_idx.push_back(i);
-            if (bg.foot_face) list_foot(i, c.rt());
-          }
+          // An obstacle point for the feet lies at most foot_max_dz over the threshold; the face's
+          // next point up over it at most foot_max_dz higher still.
+          if (feet && d <= above + foot_max_dz) s.foot_idx.push_back(i);
+          if (foot_face && d <= above + 2.0F * foot_max_dz) list_foot(i, c.rt());
         }
       } else {
         if (d > low_k * sigma) {  // high in the band: may be an obstacle's low part
@@ -635,17 +637,15 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     };
     // A face is hit line after line: over obstacle point j another low non-ground point lies
     // within r, at most a line's spacing (max_dz) higher. A lone point low over the road is dust
-    // or spray, and the road under it stays ground.
-    auto face_goes_on = [&](std::uint32_t j, float max_dz) {
-      if (!bg.foot_face || s.foot_lists_full) return true;
+    // or spray, and the road under it stays ground. cells: the disc's cells around j.
+    auto face_goes_on = [&](std::uint32_t j, float max_dz, RuntimeCell* const (&cells)[4], int ncells) {
+      if (!foot_face || s.foot_lists_full) return true;
       const float qx = s.mx[j], qy = s.my[j], qz = s.mz[j];
-      RuntimeCell* cells[4];
-      const int ncells = disc_cells(qx, qy, cells);
       for (int k = 0; k < ncells; ++k) {
         for (std::uint32_t link = s.foot_lists.find(cells[k]); link != 0; link = s.foot_next[link - 1]) {
           const std::uint32_t p = link - 1;
           const float dx = s.mx[p] - qx, dy = s.my[p] - qy, dz = s.mz[p] - qz;
-          if (p != j && dx * dx + dy * dy <= r2 && dz > 0.0F && dz <= max_dz) return true;
+          if (dx * dx + dy * dy <= r2 && dz > 0.0F && dz <= max_dz) return true;  // (dz > 0: not j)
         }
       }
       return false;
@@ -669,7 +669,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
           const float dz = qz - s.mz[p];  // rise >= foot_slope x run, at most max_dz
           if (dz <= 0.0F || dz > max_dz || dz * dz < bg.foot_slope * bg.foot_slope * h2) continue;
           if (label_class(labels[p]) != LabelClass::kGround) continue;
-          if (face < 0) face = face_goes_on(j, max_dz) ? 1 : 0;
+          if (face < 0) face = face_goes_on(j, max_dz, cells, ncells) ? 1 : 0;
           if (face == 0) break;
           join_obstacle(p, rc);
         }

@@ -667,12 +667,13 @@ TEST(Segmenter, ObstacleFeetAreNonGroundButTheRoadUnderOverhangsAndDustIsNot) {
 
 // Dust grains a hand's width over the road, close enough above the road under them to pass for
 // a face's next line up. A rock's foot has the rest of the rock's face over the obstacle point; a
-// grain has nothing over it. With that test, the road under the grains stays ground and the rocks'
-// feet are still found; without it, the road under each grain reads as an obstacle's foot.
+// grain has nothing over it. With that test the road under the grains stays ground and the rocks'
+// feet are still found; without it the road under each grain reads as an obstacle's foot.
 TEST(Segmenter, TheRoadUnderALoneDustGrainLowOverItIsNoObstaclesFoot) {
   Scene sc;
   // A rougher road than the other tests' (2 cm noise instead of 1): its upper tail reaches the
-  // feet's candidates (foot_k·σ_eff above the surface) as a real road's does.
+  // feet's candidates (foot_k·σ_eff above the surface) as a real road's does, under the rocks'
+  // bulges too.
   const std::vector<Rock> rocks = add_rocks(sc, 0.02);
   const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
   // Dust: some road points 10-14 m ahead of the sensor lifted 0.12 m (ignored by the score),
@@ -694,6 +695,7 @@ TEST(Segmenter, TheRoadUnderALoneDustGrainLowOverItIsNoObstaclesFoot) {
   ASSERT_GT(dust.size(), 50U);
   struct Tally {
     std::size_t rock = 0, rock_ground = 0;
+    std::size_t near_rock_road_missed = 0;              // road within 0.6 m of a rock, labelled non-ground
     std::size_t under_dust = 0, under_dust_missed = 0;  // road within 0.15 m of a grain
   };
   auto run = [&](float foot_radius, bool face) {
@@ -707,6 +709,7 @@ TEST(Segmenter, TheRoadUnderALoneDustGrainLowOverItIsNoObstaclesFoot) {
         if (ground) ++t.rock_ground;
       }
       if (sc.truth[i] != 1) return;
+      if (!ground && on_rock(rocks, p, 0.6)) ++t.near_rock_road_missed;
       for (const Eigen::Vector3d& d : dust) {
         if (std::hypot(p.x() - d.x(), p.y() - d.y()) < 0.15) {
           ++t.under_dust;
@@ -719,18 +722,27 @@ TEST(Segmenter, TheRoadUnderALoneDustGrainLowOverItIsNoObstaclesFoot) {
   };
   const BackgroundConfig defaults;
   const Tally none = run(0.0F, true);
-  const Tally any_point_above = run(defaults.foot_radius, false);
+  const Tally any_point_above = run(defaults.foot_radius, false);  // a lone point will do
   const Tally on = run(defaults.foot_radius, true);
   ASSERT_GT(none.under_dust, 500U);
+  EXPECT_GT(none.rock_ground, 25U) << "without the feet, a share of the rocks' lowest points must read as ground";
   EXPECT_GT(any_point_above.under_dust_missed, none.under_dust_missed + 20) << "the grains must be a trap";
   EXPECT_LE(on.under_dust_missed, none.under_dust_missed + (any_point_above.under_dust_missed - none.under_dust_missed) / 10)
       << "of " << on.under_dust << " under dust";
   EXPECT_LE(double(on.rock_ground), 0.5 * double(none.rock_ground))
       << "rock points labelled ground: " << none.rock_ground << " without the feet, " << on.rock_ground << " with";
+  // A rock's face goes on above its foot: the test loses none of the rocks' feet, nor adds misses
+  // on the road round them (the rule's own cost on a rough road, the road under the bulges, stays
+  // what it was).
+  EXPECT_LE(on.rock_ground, any_point_above.rock_ground + 2);
+  EXPECT_LE(on.near_rock_road_missed, any_point_above.near_rock_road_missed + 2)
+      << any_point_above.near_rock_road_missed << " -> " << on.near_rock_road_missed;
   std::printf("road under %zu grains: %zu points, missed %zu without the feet, %zu with any point above, %zu with the face"
-              " test; rock points %zu, ground %zu -> %zu (%zu with any point above)\n",
+              " test; rock points %zu, ground %zu -> %zu (%zu with any point above); road near rocks missed %zu -> %zu"
+              " (%zu with any point above)\n",
               dust.size(), on.under_dust, none.under_dust_missed, any_point_above.under_dust_missed, on.under_dust_missed,
-              on.rock, none.rock_ground, on.rock_ground, any_point_above.rock_ground);
+              on.rock, none.rock_ground, on.rock_ground, any_point_above.rock_ground, none.near_rock_road_missed,
+              on.near_rock_road_missed, any_point_above.near_rock_road_missed);
 }
 
 // Obstacle completion lowers the threshold next to an obstacle's body. Noisy road points just

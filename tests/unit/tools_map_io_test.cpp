@@ -37,7 +37,7 @@ config::MapFolderInfo write_sample(const std::string& folder) {
   set(40, 20, core::CellClass::kGround, 30, 1.0F);
   set(44, 20, core::CellClass::kNonGround, 12, 2.0F);
   set(48, 20, core::CellClass::kMixed, 20, 1.0F);
-  set(52, 20, core::CellClass::kUnknown, 2, 1.0F);  // seen in two points, left unknown
+  set(52, 20, core::CellClass::kUnknown, 2, 5.0F);  // seen in two points, left unknown; the highest
   config::write_tile(folder, t);
   config::MapFolderInfo info;
   info.meta.origin = {-23.36, 119.73, 600.0};
@@ -59,6 +59,8 @@ TEST(MapInfo, CountsUndecidedCellsApartFromKnownAndUnseen) {
   EXPECT_EQ(s.cells_nonground, 1U);
   EXPECT_EQ(s.cells_mixed, 1U);
   EXPECT_EQ(s.cells_undecided, 1U);  // the 4,091 cells never seen are in no count
+  EXPECT_DOUBLE_EQ(s.min_z, 1.0);
+  EXPECT_NEAR(s.max_z, 5.05, 1e-6);  // the undecided cell's points count in the map's extent
 }
 
 TEST(MapView, DrawsUndecidedCellsInTheirOwnColourAndLeavesUnseenLandDark) {

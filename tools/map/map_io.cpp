@@ -79,6 +79,8 @@ MapSummary summarise_map(const std::string& folder, const config::MapFolderInfo&
     s.max_y = std::max(s.max_y, y0 + size);
     for (std::size_t i = 0; i < t.size(); ++i) {
       const auto c = static_cast<core::CellClass>(t.cell_class[i]);
+      if (!std::isnan(t.z_min[i])) s.min_z = std::min(s.min_z, double{t.z_min[i]});
+      if (!std::isnan(t.z_max[i])) s.max_z = std::max(s.max_z, double{t.z_max[i]});
       if (c == core::CellClass::kUnknown) {
         if (t.count[i] > 0) ++s.cells_undecided;
         continue;
@@ -89,8 +91,6 @@ MapSummary summarise_map(const std::string& folder, const config::MapFolderInfo&
       if (c == core::CellClass::kMixed) ++s.cells_mixed;
       if ((t.flags[i] & core::kCellBoundary) != 0) ++s.cells_boundary;
       if ((t.flags[i] & core::kCellInterpolated) != 0) ++s.cells_interpolated;
-      if (!std::isnan(t.z_min[i])) s.min_z = std::min(s.min_z, double{t.z_min[i]});
-      if (!std::isnan(t.z_max[i])) s.max_z = std::max(s.max_z, double{t.z_max[i]});
     }
     s.boundary_points += t.boundary.size();
   }
@@ -144,7 +144,7 @@ void render_map_png(const std::string& folder, const config::MapFolderInfo& info
       // Hill shading from the west neighbour plus a height ramp.
       const float zw = x > 0 && !std::isnan(height.at<float>(y, x - 1)) ? height.at<float>(y, x - 1) : z;
       const double shade = std::clamp(0.75 + 2.0 * (z - zw), 0.35, 1.0);
-      const double v = (z - sum.min_z) / zr;
+      const double v = std::clamp((z - sum.min_z) / zr, 0.0, 1.0);  // (a ground plane may lie below its points)
       const auto base = static_cast<int>(90 + 140 * v);
       cv::Vec3b col(static_cast<uchar>(base), static_cast<uchar>(base), static_cast<uchar>(base));
       const std::uint8_t c = cls.at<std::uint8_t>(y, x);

@@ -46,7 +46,9 @@ struct BackgroundConfig {
   /// least foot_slope times its horizontal offset higher and at most foot_max_dz: the point is on
   /// a steep face (a rock's or a cone's lowest centimetres, a wheel's foot). The road under an
   /// overhang (a rock's bulge, a tyre) has obstacle points above it too but lies on the surface,
-  /// hence foot_k. foot_radius 0 disables it.
+  /// hence foot_k. foot_radius 0 disables it. 0.85 from a sweep over 0.5-1.0 on the simulated
+  /// drives, with the face test below (docs/daemon.md, "Measured"): lower finds more of the
+  /// rocks' and cones' feet and misses more of the road under small rocks' bulges.
   float foot_k = 0.85F;
   float foot_radius = 0.15F;     ///< m (at most half a map cell); the footprint plus range noise
   float foot_slope = 1.0F;       ///< rise over run, 1 = 45°: steeper than a berm's dumped face

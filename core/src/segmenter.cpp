@@ -28,9 +28,9 @@ const char* to_string(FallbackReason r) noexcept {
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::size_t kMaxBoundary = 40'000;
-// Cells holding low non-ground points, listed per frame for the feet's face test. A frame with
-// more such cells (not seen on any drive) has no face test: every obstacle point counts, as
-// with BackgroundConfig::foot_face false.
+// Cells holding low non-ground points, listed per frame for the feet's face test (at most 749 in
+// a frame on six simulated drives of four scenarios). A frame with more has no face test: every
+// obstacle point counts, as with BackgroundConfig::foot_face false.
 constexpr std::size_t kMaxFootCells = 16'384;
 // continue_ground()'s azimuth sectors at most (its sectors are 0.05° wide or wider).
 constexpr std::size_t kMaxSectors = 7'201;

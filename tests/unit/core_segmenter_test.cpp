@@ -582,6 +582,58 @@ void segment_and_visit(Scene& sc, const SegmenterConfig& cfg, Visit visit) {
   }
 }
 
+// Lifts every `every`-th road point between map x0 and x1, within 5 m of the road's centre line,
+// by dz: a dust grain over the road (truth 0, so the score leaves it out). Points within 0.6 m of
+// a rock in `avoid` stay. Returns the grains (map frame).
+std::vector<Eigen::Vector3d> lift_dust(Scene& sc, double x0, double x1, std::size_t every, double dz,
+                                       const std::vector<Rock>& avoid = {}) {
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  std::vector<Eigen::Vector3d> dust;
+  std::size_t nth = 0;
+  for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+    if (sc.truth[i] != 1 || sc.frame.valid()[i] == 0) continue;
+    Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+    if (p.x() < x0 || p.x() > x1 || std::abs(p.y()) > 5.0 || ++nth % every != 0 || on_rock(avoid, p, 0.6)) continue;
+    p.z() += dz;
+    dust.push_back(p);
+    const Eigen::Vector3d l = map_from_lidar.inverse() * p;
+    sc.frame.x()[i] = float(l.x());
+    sc.frame.y()[i] = float(l.y());
+    sc.frame.z()[i] = float(l.z());
+    sc.truth[i] = 0;
+  }
+  return dust;
+}
+
+// What the feet tests count, on a scene with rocks and dust grains, segmented with cfg.
+struct FeetTally {
+  std::size_t rock = 0, rock_ground = 0;              // rock points; labelled ground
+  std::size_t near_rock_road_missed = 0;              // road within 0.6 m of a rock, labelled non-ground
+  std::size_t under_dust = 0, under_dust_missed = 0;  // road within 0.15 m of a grain
+  std::size_t road_missed = 0;
+};
+FeetTally tally_feet(Scene& sc, const SegmenterConfig& cfg, const std::vector<Rock>& rocks,
+                     const std::vector<Eigen::Vector3d>& dust) {
+  FeetTally t;
+  segment_and_visit(sc, cfg, [&](std::size_t i, const Eigen::Vector3d& p, bool ground) {
+    if (sc.truth[i] == 2 && on_rock(rocks, p, 0.05)) {
+      ++t.rock;
+      if (ground) ++t.rock_ground;
+    }
+    if (sc.truth[i] != 1) return;
+    if (!ground) ++t.road_missed;
+    if (!ground && on_rock(rocks, p, 0.6)) ++t.near_rock_road_missed;
+    for (const Eigen::Vector3d& d : dust) {
+      if (std::hypot(p.x() - d.x(), p.y() - d.y()) < 0.15) {
+        ++t.under_dust;
+        if (!ground) ++t.under_dust_missed;
+        break;
+      }
+    }
+  });
+  return t;
+}
+
 // Half-buried rocks on the road (ellipsoids, a third of their height below ground, so their
 // lower half overhangs the road) and dust floating over it near the truck. A rock's lowest
 // centimetres lie within the threshold of the ground; they are on a steep face, with the rock's
@@ -590,61 +642,23 @@ void segment_and_visit(Scene& sc, const SegmenterConfig& cfg, Visit visit) {
 TEST(Segmenter, ObstacleFeetAreNonGroundButTheRoadUnderOverhangsAndDustIsNot) {
   Scene sc;
   const std::vector<Rock> rocks = add_rocks(sc, 0.01);
-  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
-  // Dust: some road points 6-14 m ahead lifted 0.25 m (ignored by the score).
-  std::vector<Eigen::Vector3d> dust;
-  std::size_t nth = 0;
-  for (std::size_t i = 0; i < sc.truth.size(); ++i) {
-    if (sc.truth[i] != 1 || sc.frame.valid()[i] == 0) continue;
-    Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
-    if (p.x() < 30.0 || p.x() > 38.0 || std::abs(p.y()) > 5.0 || ++nth % 29 != 0) continue;
-    p.z() += 0.25;
-    dust.push_back(p);
-    const Eigen::Vector3d l = map_from_lidar.inverse() * p;
-    sc.frame.x()[i] = float(l.x());
-    sc.frame.y()[i] = float(l.y());
-    sc.frame.z()[i] = float(l.z());
-    sc.truth[i] = 0;
-  }
+  // Dust: some road points 6-14 m ahead lifted 0.25 m.
+  const std::vector<Eigen::Vector3d> dust = lift_dust(sc, 30.0, 38.0, 29, 0.25);
   ASSERT_GT(dust.size(), 50U);
-  struct Tally {
-    std::size_t rock = 0, rock_ground = 0;        // rock points; labelled ground
-    std::size_t near_rock_road_missed = 0;        // road within 0.6 m of a rock, labelled non-ground
-    std::size_t under_dust = 0, under_dust_missed = 0;  // road within 0.15 m of a dust point
-    std::size_t road_missed = 0;
-  };
   auto run = [&](float foot_radius, float foot_dz0, float foot_k = BackgroundConfig{}.foot_k) {
     SegmenterConfig cfg;
     cfg.background.foot_radius = foot_radius;
     cfg.background.foot_dz0 = foot_dz0;
     cfg.background.foot_k = foot_k;
-    Tally t;
-    segment_and_visit(sc, cfg, [&](std::size_t i, const Eigen::Vector3d& p, bool ground) {
-      const bool near_rock = on_rock(rocks, p, 0.6);
-      if (sc.truth[i] == 2 && on_rock(rocks, p, 0.05)) {
-        ++t.rock;
-        if (ground) ++t.rock_ground;
-      }
-      if (sc.truth[i] != 1) return;
-      if (!ground) ++t.road_missed;
-      if (near_rock && !ground) ++t.near_rock_road_missed;
-      for (const Eigen::Vector3d& d : dust) {
-        if (std::hypot(p.x() - d.x(), p.y() - d.y()) < 0.15) {
-          ++t.under_dust;
-          if (!ground) ++t.under_dust_missed;
-          break;
-        }
-      }
-    });
-    return t;
+    return tally_feet(sc, cfg, rocks, dust);
   };
   const BackgroundConfig defaults;
-  const Tally off = run(0.0F, defaults.foot_dz0);
-  const Tally on = run(defaults.foot_radius, defaults.foot_dz0);
+  const FeetTally off = run(0.0F, defaults.foot_dz0);
+  const FeetTally on = run(defaults.foot_radius, defaults.foot_dz0);
   // Obstacle points anywhere up to foot_max_dz above, not only the face's next line: dust counts.
-  const Tally any_height = run(defaults.foot_radius, defaults.foot_max_dz);
+  const FeetTally any_height = run(defaults.foot_radius, defaults.foot_max_dz);
   // Every ground point a candidate, however close to the surface: the road under the bulges too.
-  const Tally any_point = run(defaults.foot_radius, defaults.foot_dz0, -1e9F);
+  const FeetTally any_point = run(defaults.foot_radius, defaults.foot_dz0, -1e9F);
   ASSERT_GT(off.rock, 500U);
   ASSERT_GT(off.under_dust, 1000U);
   // Without the rule, a share of the rocks' lowest points read as ground.
@@ -675,55 +689,20 @@ TEST(Segmenter, TheRoadUnderALoneDustGrainLowOverItIsNoObstaclesFoot) {
   // feet's candidates (foot_k·σ_eff above the surface) as a real road's does, under the rocks'
   // bulges too.
   const std::vector<Rock> rocks = add_rocks(sc, 0.02);
-  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
-  // Dust: some road points 10-14 m ahead of the sensor lifted 0.12 m (ignored by the score),
-  // above the threshold there and within a line's spacing of the road below.
-  std::vector<Eigen::Vector3d> dust;
-  std::size_t nth = 0;
-  for (std::size_t i = 0; i < sc.truth.size(); ++i) {
-    if (sc.truth[i] != 1 || sc.frame.valid()[i] == 0) continue;
-    Eigen::Vector3d p = map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
-    if (p.x() < 34.0 || p.x() > 38.0 || std::abs(p.y()) > 5.0 || ++nth % 61 != 0 || on_rock(rocks, p, 0.6)) continue;
-    p.z() += 0.12;
-    dust.push_back(p);
-    const Eigen::Vector3d l = map_from_lidar.inverse() * p;
-    sc.frame.x()[i] = float(l.x());
-    sc.frame.y()[i] = float(l.y());
-    sc.frame.z()[i] = float(l.z());
-    sc.truth[i] = 0;
-  }
+  // Dust: some road points 10-14 m ahead of the sensor lifted 0.12 m, above the threshold there
+  // and within a line's spacing of the road below; none next to a rock.
+  const std::vector<Eigen::Vector3d> dust = lift_dust(sc, 34.0, 38.0, 61, 0.12, rocks);
   ASSERT_GT(dust.size(), 50U);
-  struct Tally {
-    std::size_t rock = 0, rock_ground = 0;
-    std::size_t near_rock_road_missed = 0;              // road within 0.6 m of a rock, labelled non-ground
-    std::size_t under_dust = 0, under_dust_missed = 0;  // road within 0.15 m of a grain
-  };
   auto run = [&](float foot_radius, bool face) {
     SegmenterConfig cfg;
     cfg.background.foot_radius = foot_radius;
     cfg.background.foot_face = face;
-    Tally t;
-    segment_and_visit(sc, cfg, [&](std::size_t i, const Eigen::Vector3d& p, bool ground) {
-      if (sc.truth[i] == 2 && on_rock(rocks, p, 0.05)) {
-        ++t.rock;
-        if (ground) ++t.rock_ground;
-      }
-      if (sc.truth[i] != 1) return;
-      if (!ground && on_rock(rocks, p, 0.6)) ++t.near_rock_road_missed;
-      for (const Eigen::Vector3d& d : dust) {
-        if (std::hypot(p.x() - d.x(), p.y() - d.y()) < 0.15) {
-          ++t.under_dust;
-          if (!ground) ++t.under_dust_missed;
-          break;
-        }
-      }
-    });
-    return t;
+    return tally_feet(sc, cfg, rocks, dust);
   };
   const BackgroundConfig defaults;
-  const Tally none = run(0.0F, true);
-  const Tally any_point_above = run(defaults.foot_radius, false);  // a lone point will do
-  const Tally on = run(defaults.foot_radius, true);
+  const FeetTally none = run(0.0F, true);
+  const FeetTally any_point_above = run(defaults.foot_radius, false);  // a lone point will do
+  const FeetTally on = run(defaults.foot_radius, true);
   ASSERT_GT(none.under_dust, 500U);
   EXPECT_GT(none.rock_ground, 25U) << "without the feet, a share of the rocks' lowest points must read as ground";
   EXPECT_GT(any_point_above.under_dust_missed, none.under_dust_missed + 20) << "the grains must be a trap";

@@ -51,6 +51,7 @@ core:                                   # the 10 Hz core loop
     use_roi: true                       # ROI from the map's boundaries
     use_registration: true              # register every frame to the map
     registration_stage2: true           # registration stage 2 ([tx, ty, yaw] on boundary structure)
+    registration_warm_start: true       # registration starts from the last frame's correction (the nav's error drifts slowly)
     use_fallback: true                  # map-free fallback where the map cannot be used (else: unclassified)
     min_fix: rtk-float                  # worse nav falls back: none | dead-reckoning | single | dgps | rtk-float | rtk-fixed
     min_coverage: 0.25                  # fraction of valid points on mapped cells needed

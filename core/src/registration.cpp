@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace pitseg::core {
@@ -107,7 +108,8 @@ void Registration::clear_cells() noexcept {
 RegistrationResult Registration::run(const MapPoints& pts, std::span<const std::uint32_t> ground,
                                      std::span<const std::uint32_t> all_valid,
                                      std::span<const BoundaryPoint> boundary, const PriorMap& map,
-                                     const Eigen::Vector3d& pivot, double yaw) noexcept {
+                                     const Eigen::Vector3d& pivot, double yaw,
+                                     const Eigen::Vector3d& prior_xy_yaw, double step_frames) noexcept {
   RegistrationResult r;
   if (!config_.stage1 && !config_.stage2) return r;
   r.status = RegistrationStatus::kOk;
@@ -115,7 +117,7 @@ RegistrationResult Registration::run(const MapPoints& pts, std::span<const std::
     r.status = RegistrationStatus::kFailed;
     return r;
   }
-  if (config_.stage2) stage2(pts, all_valid, boundary, map, pivot, r);
+  if (config_.stage2) stage2(pts, all_valid, boundary, map, pivot, prior_xy_yaw, step_frames, r);
   return r;
 }
 
@@ -298,7 +300,8 @@ bool Registration::stage1(const MapPoints& pts, std::span<const std::uint32_t> c
 
 void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> all_valid,
                           std::span<const BoundaryPoint> boundary, const PriorMap& map,
-                          const Eigen::Vector3d& pivot, RegistrationResult& r) noexcept {
+                          const Eigen::Vector3d& pivot, const Eigen::Vector3d& prior_xy_yaw,
+                          double step_frames, RegistrationResult& r) noexcept {
   const float cell = map.metadata().cell_size;
   const float inv = 1.0F / cell;
   clear_cells();
@@ -458,6 +461,14 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
                              static_cast<double>(config_.prior_sigma_xy));
   const double syaw = static_cast<double>(config_.prior_sigma_yaw_deg) * kDeg;
   const double syaw2 = 1.0 / (syaw * syaw);
+  // The step prior of a warm start: on the increment from the start, a random walk's variance.
+  double wxy_step = 0.0, wyaw_step = 0.0;
+  if (step_frames > 0.0) {
+    const double sx = static_cast<double>(config_.step_sigma_xy);
+    const double sy = static_cast<double>(config_.step_sigma_yaw_deg) * kDeg;
+    wxy_step = 1.0 / (sx * sx * step_frames);
+    wyaw_step = 1.0 / (sy * sy * step_frames);
+  }
   Eigen::Vector3d xi = Eigen::Vector3d::Zero();  // tx, ty, yaw applied after stage 1
   auto build_pairs = [&]() {
     pairs_.clear();
@@ -554,14 +565,16 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       (*h)(2, 1) = (*h)(1, 2);
     }
     const Eigen::Vector3d tot = prior_ + v;  // the prior acts on the total correction
+    const Eigen::Vector3d inc = tot - prior_xy_yaw;  // the step prior on what this frame adds
     cost += tot[0] * tot[0] * sxy2 + tot[1] * tot[1] * sxy2 + tot[2] * tot[2] * syaw2;
+    cost += inc[0] * inc[0] * wxy_step + inc[1] * inc[1] * wxy_step + inc[2] * inc[2] * wyaw_step;
     if (h != nullptr) {
-      (*h)(0, 0) += sxy2;
-      (*h)(1, 1) += sxy2;
-      (*h)(2, 2) += syaw2;
-      (*g)[0] += tot[0] * sxy2;
-      (*g)[1] += tot[1] * sxy2;
-      (*g)[2] += tot[2] * syaw2;
+      (*h)(0, 0) += sxy2 + wxy_step;
+      (*h)(1, 1) += sxy2 + wxy_step;
+      (*h)(2, 2) += syaw2 + wyaw_step;
+      (*g)[0] += tot[0] * sxy2 + inc[0] * wxy_step;
+      (*g)[1] += tot[1] * sxy2 + inc[1] * wxy_step;
+      (*g)[2] += tot[2] * syaw2 + inc[2] * wyaw_step;
     }
     return wsum > 0 ? cost / wsum : cost;
   };
@@ -585,13 +598,13 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
                      pair_q_.begin() + static_cast<std::ptrdiff_t>(m));
     scale2 = std::max(kMinLossScale2, kLossScalePerMedian * pair_q_[m / 2]);
   };
-  prior_ = Eigen::Vector3d::Zero();
+  prior_ = prior_xy_yaw;
   rescale();
   r.cost_before = static_cast<float>(cost_at(Eigen::Vector3d::Zero(), nullptr, nullptr));
   int iters = 0;
   for (int outer = 0; outer < config_.outer_iterations; ++outer) {
     Eigen::Vector3d delta = Eigen::Vector3d::Zero();
-    prior_ = xi;
+    prior_ = prior_xy_yaw + xi;
     if (outer > 0) rescale();
     for (int inner = 0; inner < config_.inner_iterations; ++inner, ++iters) {
       Eigen::Matrix3d h;
@@ -614,10 +627,21 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       if (pairs_.size() < config_.min_cells) break;
     }
   }
-  prior_ = xi;
+  prior_ = prior_xy_yaw + xi;
   r.iterations2 = iters;
   r.cells = static_cast<std::uint32_t>(pairs_.size());
-  r.cost_after = static_cast<float>(cost_at(Eigen::Vector3d::Zero(), nullptr, nullptr));
+  r.cost_after = static_cast<float>(cost_at(Eigen::Vector3d::Zero(), nullptr, nullptr, pair_q_.data()));
+  {
+    // The same pairs' loss at one fixed scale and without the priors: comparable between two
+    // runs on one frame from different starts (each run sets its own scale).
+    double num = 0.0, den = 0.0;
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const double q = pair_q_[k];
+      num += pairs_[k].n * q / (1.0 + q / kMinLossScale2);
+      den += pairs_[k].n;
+    }
+    r.fit = den > 0.0 ? static_cast<float>(num / den) : std::numeric_limits<float>::infinity();
+  }
   r.tx = static_cast<float>(xi[0]);
   r.ty = static_cast<float>(xi[1]);
   r.yaw_deg = static_cast<float>(xi[2] / kDeg);

@@ -40,6 +40,10 @@ constexpr std::ptrdiff_t kLateralScan = 8;
 // A sensor-frame coordinate this large (or NaN/Inf) is garbage, not a lidar return (the M1
 // reaches 200 m): such points are invalid, which keeps every later cell index in range.
 constexpr float kMaxPointCoordinate = 10'000.0F;
+// A warm start of registration is tried when the last good correction turns or shifts this
+// much: smaller ones lie well inside a run from the nav's reach (about 2.5 degrees, 1 m).
+constexpr double kWarmMinYawDeg = 0.5;
+constexpr double kWarmMinShift = 0.25;  // m
 }  // namespace
 
 FallbackConfig fallback_config(const SegmenterConfig& c, const Rig& r) {
@@ -232,6 +236,17 @@ struct Segmenter::Impl {
   Eigen::Matrix3d corr_rotation_body = Eigen::Matrix3d::Identity();
   Eigen::Vector3d corr_shift = Eigen::Vector3d::Zero();
   std::int64_t corr_stamp = 0;
+  // The stored correction rebuilt about a new vehicle pose: the nav's attitude error turns with
+  // the vehicle, its position error stays put (map <- map).
+  [[nodiscard]] Eigen::Isometry3d carried_correction(const Eigen::Isometry3d& pose) const noexcept {
+    const Eigen::Matrix3d rv = pose.linear();
+    const Eigen::Matrix3d r = rv * corr_rotation_body * rv.transpose();
+    const Eigen::Vector3d p = pose.translation();
+    Eigen::Isometry3d c = Eigen::Isometry3d::Identity();
+    c.linear() = r;
+    c.translation() = p - r * p + corr_shift;
+    return c;
+  }
   bool have_pivot = false;  // a frame had a pose: prefetch_map() centres on it
   double pivot_x = 0, pivot_y = 0;
 };
@@ -398,49 +413,99 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // 5. Registration.
   Eigen::Isometry3d corr = Eigen::Isometry3d::Identity();
   if (config_.use_registration) {
-    s.ground_cand.clear();
     // Points over mapped ground not above it by more than the gate. Those the gate takes below
     // the ground contradict the map (a nav jump). Those above it contradict it when they lie at
     // one height, as the road lifted by the nav does; spread over heights (a dust cloud, a
     // truck's face ahead) they only hide the road. Their heights above the gate in 0.1 m bins,
     // up to 10 m.
-    std::size_t not_above = 0, above = 0;
     constexpr int kLiftBins = 100;
     constexpr float kLiftBin = 0.1F;
-    std::array<std::uint32_t, kLiftBins> lift{};
+    struct Gathered {
+      std::size_t not_above = 0, above = 0;
+      std::array<std::uint32_t, kLiftBins> lift{};
+    };
     const float r2 = config_.registration_radius_no_roi * config_.registration_radius_no_roi;
     const float gate = config_.registration.initial_gate;
     // Stage 1 samples about max_points of them: look at a strided subset, ~8x the need.
     const std::size_t stride = std::max<std::size_t>(
         1, s.valid_idx.size() / std::max<std::size_t>(8 * config_.registration.max_points, 1));
-    for (std::size_t k = 0; k < s.valid_idx.size(); k += stride) {
-      const std::uint32_t i = s.valid_idx[k];
-      if (s.roi_valid) {
-        if (!s.roi.inside_for_registration(s.mx[i], s.my[i])) continue;
-      } else {
-        const float dx = s.mx[i] - vx, dy = s.my[i] - vy;
-        if (dx * dx + dy * dy > r2) continue;
+    auto gather = [&](float cx, float cy) {
+      Gathered gd;
+      s.ground_cand.clear();
+      for (std::size_t k = 0; k < s.valid_idx.size(); k += stride) {
+        const std::uint32_t i = s.valid_idx[k];
+        if (s.roi_valid) {
+          if (!s.roi.inside_for_registration(s.mx[i], s.my[i])) continue;
+        } else {
+          const float dx = s.mx[i] - cx, dy = s.my[i] - cy;
+          if (dx * dx + dy * dy > r2) continue;
+        }
+        const CellRef c = map_at.cell(s.mx[i], s.my[i]);
+        if (!c.has_ground()) continue;
+        const float dz = s.mz[i] - c.ground_at(s.mx[i], s.my[i]);
+        if (dz > gate) {
+          ++gd.above;
+          const auto b = static_cast<int>((dz - gate) / kLiftBin);
+          if (b < kLiftBins) ++gd.lift[static_cast<std::size_t>(b)];
+          continue;
+        }
+        ++gd.not_above;
+        if (dz < -gate) continue;
+        s.ground_cand.push_back(i);
       }
-      const CellRef c = map_at.cell(s.mx[i], s.my[i]);
-      if (!c.has_ground()) continue;
-      const float dz = s.mz[i] - c.ground_at(s.mx[i], s.my[i]);
-      if (dz > gate) {
-        ++above;
-        const auto b = static_cast<int>((dz - gate) / kLiftBin);
-        if (b < kLiftBins) ++lift[static_cast<std::size_t>(b)];
-        continue;
-      }
-      ++not_above;
-      if (dz < -gate) continue;
-      s.ground_cand.push_back(i);
-    }
+      return gd;
+    };
     const MapPoints mp{std::span<const float>(s.mx.data(), n), std::span<const float>(s.my.data(), n),
                        std::span<const float>(s.mz.data(), n)};
-    rep.registration = s.registration.run(mp, s.ground_cand, s.valid_idx,
-                                          std::span<const BoundaryPoint>(s.boundary.data(), nb),
-                                          *s.map, pivot, yaw);
+    const std::span<const BoundaryPoint> boundary(s.boundary.data(), nb);
+    Gathered gd = gather(vx, vy);
+    rep.registration = s.registration.run(mp, s.ground_cand, s.valid_idx, boundary, *s.map, pivot, yaw);
     const std::int64_t age = t_ref - s.corr_stamp;
     const Eigen::Matrix3d rv = q.pose.linear();
+    const bool recent = s.have_corr && age >= 0 && age <= config_.carry_correction_us;
+    // A second run from the last good correction (a warm start), when that correction is large
+    // and within the sanity limits: the nav's error drifts slowly, so a heading error too large
+    // for one frame's search from the nav (its basin is about 2.5 degrees) is followed as it
+    // grows. The run that fits the boundary structure better wins (stage 2's loss at one scale);
+    // a scene that holds stage 2 poorly cannot walk the correction away from the nav, since the
+    // run from the nav is always there to compare.
+    Eigen::Isometry3d applied = Eigen::Isometry3d::Identity();  // on the points now (map <- map)
+    Eigen::Isometry3d start = Eigen::Isometry3d::Identity();    // the winning run's start
+    const RegistrationResult& last = s.last_reg;
+    const RegistrationConfig& regc = config_.registration;
+    const bool large = std::abs(static_cast<double>(last.yaw_deg)) >= kWarmMinYawDeg ||
+                       static_cast<double>(std::hypot(last.tx, last.ty)) >= kWarmMinShift;
+    const bool limits = std::abs(last.tz) <= regc.max_tz && std::hypot(last.roll_deg, last.pitch_deg) <= regc.max_tilt_deg &&
+                        std::hypot(last.tx, last.ty) <= regc.max_txy && std::abs(last.yaw_deg) <= regc.max_yaw_deg;
+    if (config_.warm_start && recent && large && limits) {
+      applied = s.carried_correction(q.pose);
+      transform_points(s.mx, s.my, s.mz, n, applied);
+      const Eigen::Vector3d wpivot = applied * pivot;
+      const Eigen::Vector3d wfwd = applied.linear() * fwd;
+      const Gathered gw = gather(static_cast<float>(wpivot.x()), static_cast<float>(wpivot.y()));
+      // The start's share of stage 2's parameters (its shift at the vehicle, its turn about z),
+      // so that stage 2's prior acts on the total, and its step prior on the change.
+      const Eigen::Vector3d start_xy_yaw(s.corr_shift.x(), s.corr_shift.y(),
+                                         std::atan2(applied.linear()(1, 0), applied.linear()(0, 0)));
+      RegistrationResult w = s.registration.run(mp, s.ground_cand, s.valid_idx, boundary, *s.map, wpivot,
+                                                std::atan2(wfwd.y(), wfwd.x()), start_xy_yaw,
+                                                std::max(1.0, static_cast<double>(age) / 100'000.0));
+      const bool cold_ok = rep.registration.status == RegistrationStatus::kOk && rep.registration.stage1_ok;
+      const bool warm_ok = w.status == RegistrationStatus::kOk && w.stage1_ok && w.stage2_ok;
+      if (warm_ok && (!cold_ok || !rep.registration.stage2_ok || w.fit < rep.registration.fit)) {
+        // Reported as totals: the start's parameters (as stored last frame) plus this run's.
+        w.warm = true;
+        w.tz += last.tz;
+        w.roll_deg += last.roll_deg;
+        w.pitch_deg += last.pitch_deg;
+        w.tx += last.tx;
+        w.ty += last.ty;
+        w.yaw_deg += last.yaw_deg;
+        rep.registration = w;
+        gd = gw;
+        start = applied;
+      }
+    }
     if (rep.registration.status == RegistrationStatus::kFailed) {
       // Starved, not contradicted: few points over mapped ground that are not above it, not many
       // that the height gate took below it (a nav jump), and those above it not the road raised
@@ -450,19 +515,18 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       constexpr int kBand = 6;
       std::uint32_t in_band = 0, best_band = 0;
       for (int b = 0; b < kLiftBins; ++b) {
-        in_band += lift[static_cast<std::size_t>(b)];
-        if (b >= kBand) in_band -= lift[static_cast<std::size_t>(b - kBand)];
+        in_band += gd.lift[static_cast<std::size_t>(b)];
+        if (b >= kBand) in_band -= gd.lift[static_cast<std::size_t>(b - kBand)];
         best_band = std::max(best_band, in_band);
       }
-      const bool lifted = above >= config_.registration.min_points && 5 * std::size_t{best_band} >= 4 * above;
-      const bool starved = rep.registration.starved && not_above < config_.registration.min_points && !lifted;
-      if (!(starved && s.have_corr && age >= 0 && age <= config_.carry_correction_us)) {
+      const bool lifted = gd.above >= config_.registration.min_points && 5 * std::size_t{best_band} >= 4 * gd.above;
+      const bool starved = rep.registration.starved && gd.not_above < config_.registration.min_points && !lifted;
+      if (!(starved && recent)) {
         rep.times.registration = s.now() - t3;
         return finish_fallback(FallbackReason::kRegistrationFailed, &q);
       }
       // The nav's attitude error turns with the vehicle, its position error stays put: the
       // rotation in the vehicle frame, the shift at the vehicle, both rebuilt about this frame's.
-      const RegistrationResult& last = s.last_reg;
       rep.registration.tz = last.tz;
       rep.registration.roll_deg = last.roll_deg;
       rep.registration.pitch_deg = last.pitch_deg;
@@ -471,20 +535,21 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       rep.registration.yaw_deg = last.yaw_deg;
       rep.registration.carried = true;
       rep.registration.reason = "stage 1: too few ground points in the shrunk ROI; the last good correction carried";
-      const Eigen::Matrix3d r = rv * s.corr_rotation_body * rv.transpose();
-      rep.registration.correction.linear() = r;
-      rep.registration.correction.translation() = pivot - r * pivot + s.corr_shift;
+      rep.registration.correction = s.carried_correction(q.pose);
+      start = Eigen::Isometry3d::Identity();
     } else if (rep.registration.stage1_ok) {
-      const Eigen::Isometry3d& c = rep.registration.correction;
+      const Eigen::Isometry3d c = rep.registration.correction * start;  // the total
       s.last_reg = rep.registration;
       s.corr_rotation_body = rv.transpose() * c.linear() * rv;
       s.corr_shift = c * pivot - pivot;
       s.corr_stamp = t_ref;
       s.have_corr = true;
     }
-    corr = rep.registration.correction;
+    corr = rep.registration.correction * start;  // the whole correction
     rep.pose = corr * q.pose;
-    if (!corr.isApprox(Eigen::Isometry3d::Identity())) transform_points(s.mx, s.my, s.mz, n, corr);
+    // The points carry `applied` already (a warm run was tried).
+    const Eigen::Isometry3d rest = corr * applied.inverse();
+    if (!rest.isApprox(Eigen::Isometry3d::Identity())) transform_points(s.mx, s.my, s.mz, n, rest);
   }
   const std::int64_t t4 = s.now();
   rep.times.registration = t4 - t3;

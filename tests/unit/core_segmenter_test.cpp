@@ -786,6 +786,61 @@ TEST(Segmenter, InvalidPointsAndNaNsStayInvalid) {
 namespace pitseg::core {
 namespace {
 
+// The nav's heading error grows by 0.25 degrees a frame (an INS drifting while it still reports
+// RTK fixed) to 2.75 degrees, past what one frame's registration from the nav recovers in this
+// scene (about 2: 0.3 degrees left at 2, 1.1 at 2.5). Each frame is the same scan 0.1 s later,
+// the nav turned about the vehicle. Run from the last good correction as well, registration
+// follows the error as it grows; from the nav alone it loses it. When the nav comes good again in
+// one step, the run from the nav fits better and wins at once.
+TEST(Segmenter, AHeadingErrorGrowingPastOneFramesReachIsFollowedFromTheLastCorrection) {
+  Scene sc;
+  struct Step {
+    double yaw_err_deg;  // left after registration
+    bool warm;
+    double road_rtp;
+  };
+  auto drive = [&](bool warm_start, const std::vector<double>& nav_err_deg) {
+    SegmenterConfig cfg;
+    cfg.warm_start = warm_start;
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(cfg, sc.rig, &map);
+    std::vector<Step> out;
+    for (std::size_t k = 0; k < nav_err_deg.size(); ++k) {
+      Eigen::Isometry3d nav = sc.true_vehicle;
+      nav.linear() = rotation_from_rpy_deg(0, 0, nav_err_deg[k]) * nav.linear();
+      const std::int64_t t = kT + static_cast<std::int64_t>(k) * 100'000;
+      PoseBuffer b;
+      for (int j = -4; j <= 8; ++j) b.push(test::sample_at(nav, t + j * 50'000));
+      sc.frame.meta.stamp_utc_us = t;
+      const FrameReport r = seg.segment(sc.frame.view(), b, sc.labels);
+      EXPECT_EQ(r.registration.status, RegistrationStatus::kOk) << k << ": " << r.registration.reason;
+      out.push_back({rpy_deg_from_rotation((sc.true_vehicle.inverse() * r.pose).linear()).z(),
+                     r.registration.warm, sc.score(true).rtp});
+    }
+    sc.frame.meta.stamp_utc_us = kT;
+    return out;
+  };
+  std::vector<double> err;
+  for (int k = 0; k <= 11; ++k) err.push_back(0.25 * k);
+  err.push_back(0.0);  // the nav comes good
+
+  const std::vector<Step> cold = drive(false, err);
+  EXPECT_GT(std::abs(cold[11].yaw_err_deg), 1.0) << "from the nav alone, 2.75 degrees are out of reach";
+  for (const Step& st : cold) EXPECT_FALSE(st.warm);
+
+  const std::vector<Step> warm = drive(true, err);
+  for (std::size_t k = 0; k < warm.size(); ++k) {
+    EXPECT_LT(std::abs(warm[k].yaw_err_deg), 0.1) << "frame " << k << ", nav off by " << err[k] << " degrees";
+    EXPECT_GE(warm[k].road_rtp, 0.995) << "frame " << k;
+  }
+  EXPECT_FALSE(warm[0].warm);   // nothing to start from
+  EXPECT_FALSE(warm[1].warm);   // a correction too small to try it (0.25 degrees)
+  EXPECT_TRUE(warm[11].warm);   // out of the nav's reach: the run from the last correction won
+  EXPECT_FALSE(warm[12].warm);  // the nav good again: the run from the nav won
+  // On this straight, level road a heading error costs the labels little; still some.
+  EXPECT_LT(cold[11].road_rtp, warm[11].road_rtp);
+}
+
 // Stage 2 alone: lateral and heading errors of the nav are recovered from the berms.
 class LateralError : public ::testing::TestWithParam<std::tuple<double, double, double>> {};
 

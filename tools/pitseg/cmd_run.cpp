@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -103,14 +104,14 @@ int run(const RunOptions& o) {
                "samples,inliers,rms_m,scale_m,iterations1,iterations2,stage2_cells,cost_before,cost_after,"
                "roi_cells,roi_leaked,valid,ground,nonground,unclassified,in_roi,uncovered,fallback_points,"
                "extrapolated,cells_updated,completed,t_total_ms,t_deskew_ms,t_roi_ms,t_registration_ms,t_background_ms,"
-               "t_fallback_ms\n",
+               "t_fallback_ms,start,fit\n",
                report);
   }
   std::vector<std::uint8_t> labels(core::kMaxPointsPerFrame);
   std::vector<Vertex2> polygon;
   std::map<std::string, std::size_t> fallback_reasons, failure_notes, stage2_notes;
   std::vector<double> t_total, t_deskew, t_roi, t_reg, t_bg, t_fb;
-  std::size_t frames = 0, registered = 0, stage2 = 0;
+  std::size_t frames = 0, registered = 0, stage2 = 0, warm = 0;
   const auto bytes = std::filesystem::file_size(rec.lidar);
   ProgressBar bar("run", bytes, !o.quiet);
   const auto t0 = std::chrono::steady_clock::now();
@@ -134,7 +135,7 @@ int run(const RunOptions& o) {
       auto ms = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-6; };
       std::fprintf(report,
                    "%llu,%lld,%s,%s,\"%s\",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%u,%u,%.4f,%.4f,%d,%d,%u,%.5f,%.5f,"
-                   "%u,%d,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
+                   "%u,%d,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s,%.5f\n",
                    static_cast<unsigned long long>(row.frame), static_cast<long long>(row.stamp_utc_us),
                    core::to_string(r.fallback), core::to_string(g.status), g.reason, double{g.tz},
                    double{g.roll_deg}, double{g.pitch_deg}, double{g.tx}, double{g.ty}, double{g.yaw_deg},
@@ -142,7 +143,8 @@ int run(const RunOptions& o) {
                    double{g.cost_before}, double{g.cost_after}, r.roi.region_cells, r.roi.leaked ? 1 : 0, r.valid,
                    r.ground, r.nonground, r.unclassified, r.in_roi, r.uncovered, r.fallback_points,
                    r.extrapolated, r.cells_updated, r.completed, ms(r.times.total), ms(r.times.deskew), ms(r.times.roi),
-                   ms(r.times.registration), ms(r.times.background), ms(r.times.fallback));
+                   ms(r.times.registration), ms(r.times.background), ms(r.times.fallback),
+                   g.carried ? "carried" : g.warm ? "last" : "nav", std::isfinite(g.fit) ? double{g.fit} : -1.0);
     }
     polygon.clear();
     for (const auto& v : seg.roi_polygon()) polygon.push_back({v.x(), v.y()});
@@ -151,6 +153,7 @@ int run(const RunOptions& o) {
     if (row.fallback) ++fallback_reasons[core::to_string(r.fallback)];
     if (r.fallback == core::FallbackReason::kRegistrationFailed) ++failure_notes[r.registration.reason];
     if (r.registration.stage1_ok) ++registered;
+    if (r.registration.warm) ++warm;
     if (r.registration.stage2_ok) {
       ++stage2;
     } else if (r.registration.stage1_ok) {
@@ -173,9 +176,9 @@ int run(const RunOptions& o) {
   std::printf("  frames %zu (%.1f frames/s including decode and writing)%s\n", frames,
               static_cast<double>(frames) / std::max(wall, 1e-9), sum.note.empty() ? "" : "");
   if (!sum.note.empty()) std::printf("  note: %s\n", sum.note.c_str());
-  std::printf("  map-labelled %zu, registration ok %zu, stage 2 applied %zu\n",
+  std::printf("  map-labelled %zu, registration ok %zu, stage 2 applied %zu, won from the last correction %zu\n",
               frames - [&] { std::size_t n = 0; for (auto& [k, v] : fallback_reasons) n += v; return n; }(),
-              registered, stage2);
+              registered, stage2, warm);
   for (const auto& [k, v] : fallback_reasons) std::printf("  fallback: %-22s %zu frames\n", k.c_str(), v);
   for (const auto& [k, v] : failure_notes) std::printf("    registration failed, %s: %zu frames\n", k.c_str(), v);
   for (const auto& [k, v] : stage2_notes) std::printf("  %s: %zu frames\n", k.c_str(), v);

@@ -358,6 +358,8 @@ const std::vector<Field>& fields() {
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.use_registration; }));
     v.push_back(bool_field("core.segmenter.registration_stage2", "registration stage 2 ([tx, ty, yaw] on boundary structure)",
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.registration_stage2; }));
+    v.push_back(bool_field("core.segmenter.registration_warm_start", "registration starts from the last frame's correction (the nav's error drifts slowly)",
+                           [](DaemonConfig& c) -> bool& { return c.core.segmenter.registration_warm_start; }));
     v.push_back(bool_field("core.segmenter.use_fallback", "map-free fallback where the map cannot be used (else: unclassified)",
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.use_fallback; }));
     v.push_back(enum_field<F>("core.segmenter.min_fix",
@@ -702,6 +704,7 @@ core::SegmenterConfig to_segmenter_config(const SegmenterSettings& s) {
   c.use_roi = s.use_roi;
   c.use_registration = s.use_registration;
   c.registration.stage2 = s.registration_stage2;
+  c.warm_start = s.registration_warm_start;
   c.use_fallback = s.use_fallback;
   c.min_fix = s.min_fix;
   c.min_coverage = s.min_coverage;

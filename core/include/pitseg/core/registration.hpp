@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -42,6 +43,12 @@ struct RegistrationConfig {
   float max_yaw_deg = 3.0F;
   float prior_sigma_xy = 0.5F;          ///< weak prior on [tx, ty] (degenerate straight roads), m
   float prior_sigma_yaw_deg = 1.0F;
+  /// A warm-started frame (SegmenterConfig::warm_start): how far the correction may move in one
+  /// frame period (1σ of a random walk). The nav's error drifts, so a stage 2 poorly held by the
+  /// scene (few boundary cells at a map's end) does not swing from its start; a bias coming in
+  /// over a second, or a heading error growing by 1°/s, is still followed.
+  float step_sigma_xy = 0.1F;           ///< m per frame
+  float step_sigma_yaw_deg = 0.1F;      ///< degrees per frame
   float covariance_floor = 0.0004F;     ///< added to each cell covariance diagonal, m² (keeps planar cells anisotropic)
   std::size_t max_boundary_cells = 4096;
   std::size_t max_candidates = 40'000;  ///< live points kept for stage 2
@@ -64,6 +71,9 @@ struct RegistrationResult {
   bool starved = false;
   /// The segmenter applied its last good correction instead (a starved frame soon after one).
   bool carried = false;
+  /// The run started from the last frame's correction (SegmenterConfig::warm_start); the
+  /// figures below are the totals (that start plus this frame's increment).
+  bool warm = false;
   float tz = 0, roll_deg = 0, pitch_deg = 0;   ///< stage 1 (heading frame about the pivot)
   float tx = 0, ty = 0, yaw_deg = 0;           ///< stage 2 (map frame)
   std::uint32_t samples = 0, inliers = 0;      ///< stage 1
@@ -71,6 +81,9 @@ struct RegistrationResult {
   float scale = 0;               ///< robust scale of the final stage-1 residuals, m
   int iterations1 = 0, iterations2 = 0;
   std::uint32_t cells = 0;       ///< stage 2 cell pairs used
+  /// Stage 2's fit at the result: the pairs' robust loss at a fixed scale, without the priors,
+  /// per pair weight (lower is better; infinite when stage 2 did not run).
+  float fit = std::numeric_limits<float>::infinity();
   float cost_before = 0, cost_after = 0;  ///< stage 2 robust cost per pair weight, at the prior pose (first round's loss scale) and at the result (last round's)
   Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();  ///< map ← map (apply to points)
 };
@@ -88,9 +101,15 @@ class Registration {
   /// Runs the enabled stages. ground_candidates: indices of valid points inside the ROI shrunk by
   /// 1.5 m over map ground cells; boundary: the map boundary points near the vehicle;
   /// pivot/yaw: vehicle position and heading (map frame) used as the rotation centre.
+  /// prior_xy_yaw: a correction [tx, ty, yaw (rad)] already applied to the points (a warm start
+  /// from an earlier frame's): stage 2's weak prior then pulls the total, not the increment, to
+  /// zero. step_frames > 0: that start is this many frame periods old, and stage 2's increment
+  /// from it has the step prior (step_sigma_xy, step_sigma_yaw_deg, their variances times it).
   RegistrationResult run(const MapPoints& pts, std::span<const std::uint32_t> ground_candidates,
                          std::span<const std::uint32_t> all_valid, std::span<const BoundaryPoint> boundary,
-                         const PriorMap& map, const Eigen::Vector3d& pivot, double yaw) noexcept;
+                         const PriorMap& map, const Eigen::Vector3d& pivot, double yaw,
+                         const Eigen::Vector3d& prior_xy_yaw = Eigen::Vector3d::Zero(),
+                         double step_frames = 0.0) noexcept;
 
   [[nodiscard]] const RegistrationConfig& config() const noexcept { return config_; }
 
@@ -99,7 +118,8 @@ class Registration {
               const Eigen::Vector3d& pivot, double yaw, RegistrationResult& r) noexcept;
   void stage2(const MapPoints& pts, std::span<const std::uint32_t> all_valid,
               std::span<const BoundaryPoint> boundary, const PriorMap& map,
-              const Eigen::Vector3d& pivot, RegistrationResult& r) noexcept;
+              const Eigen::Vector3d& pivot, const Eigen::Vector3d& prior_xy_yaw,
+              double step_frames, RegistrationResult& r) noexcept;
 
   struct CellStats {
     std::int64_t key = 0;  // packed cell coordinates

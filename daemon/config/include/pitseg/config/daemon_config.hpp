@@ -71,6 +71,7 @@ struct SegmenterSettings {
   bool use_roi = core::SegmenterConfig{}.use_roi;
   bool use_registration = core::SegmenterConfig{}.use_registration;
   bool registration_stage2 = core::SegmenterConfig{}.registration.stage2;
+  bool registration_warm_start = core::SegmenterConfig{}.warm_start;
   bool use_fallback = core::SegmenterConfig{}.use_fallback;
   core::NavFix min_fix = core::SegmenterConfig{}.min_fix;
   float min_coverage = core::SegmenterConfig{}.min_coverage;

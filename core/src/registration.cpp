@@ -602,6 +602,7 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   rescale();
   r.cost_before = static_cast<float>(cost_at(Eigen::Vector3d::Zero(), nullptr, nullptr));
   int iters = 0;
+  Eigen::Vector3d pending = Eigen::Vector3d::Zero();  // taken since the pairs were last built
   for (int outer = 0; outer < config_.outer_iterations; ++outer) {
     Eigen::Vector3d delta = Eigen::Vector3d::Zero();
     prior_ = prior_xy_yaw + xi;
@@ -620,17 +621,21 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     // Compose: increments are small, so adding the parameters composes the rotations about the
     // same pivot to first order; the transform itself is rebuilt exactly from xi.
     xi += delta;
+    pending += delta;
     if (delta.head<2>().norm() < 1e-3 && std::abs(delta[2]) < 2e-5) break;
     if (outer + 1 < config_.outer_iterations) {
       accumulate(transform_of(xi) * t1, false);
       build_pairs();
+      pending.setZero();
       if (pairs_.size() < config_.min_cells) break;
     }
   }
-  prior_ = prior_xy_yaw + xi;
   r.iterations2 = iters;
   r.cells = static_cast<std::uint32_t>(pairs_.size());
-  r.cost_after = static_cast<float>(cost_at(Eigen::Vector3d::Zero(), nullptr, nullptr, pair_q_.data()));
+  // At the result: the pairs were built before the last step(s) taken, so those are applied.
+  prior_ = prior_xy_yaw + xi - pending;
+  r.cost_after = static_cast<float>(cost_at(pending, nullptr, nullptr, pair_q_.data()));
+  prior_ = prior_xy_yaw + xi;
   {
     // The same pairs' loss at one fixed scale and without the priors: comparable between two
     // runs on one frame from different starts (each run sets its own scale).

@@ -43,7 +43,8 @@ constexpr float kMaxPointCoordinate = 10'000.0F;
 // A warm start of registration is tried when the last good correction turns or shifts this
 // much: smaller ones lie well inside a run from the nav's reach (about 2.5 degrees, 1 m).
 constexpr double kWarmMinYawDeg = 0.5;
-constexpr double kWarmMinShift = 0.25;  // m
+constexpr double kWarmMinShift = 0.25;  // m, horizontal
+constexpr std::int64_t kFramePeriodUs = 100'000;  // the M1's 10 Hz: the warm run's step prior per frame
 }  // namespace
 
 FallbackConfig fallback_config(const SegmenterConfig& c, const Rig& r) {
@@ -470,14 +471,20 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     // a scene that holds stage 2 poorly cannot walk the correction away from the nav, since the
     // run from the nav is always there to compare.
     Eigen::Isometry3d applied = Eigen::Isometry3d::Identity();  // on the points now (map <- map)
-    Eigen::Isometry3d start = Eigen::Isometry3d::Identity();    // the winning run's start
     const RegistrationResult& last = s.last_reg;
     const RegistrationConfig& regc = config_.registration;
+    auto within_limits = [&regc](const RegistrationResult& r) {
+      return std::abs(r.tz) <= regc.max_tz && std::abs(r.roll_deg) <= regc.max_tilt_deg &&
+             std::abs(r.pitch_deg) <= regc.max_tilt_deg && std::hypot(r.tx, r.ty) <= regc.max_txy &&
+             std::abs(r.yaw_deg) <= regc.max_yaw_deg;
+    };
+    auto stage2_good = [&regc](const RegistrationResult& r) {
+      return r.stage2_ok && r.cells >= regc.min_cells && std::isfinite(r.fit);
+    };
     const bool large = std::abs(static_cast<double>(last.yaw_deg)) >= kWarmMinYawDeg ||
                        static_cast<double>(std::hypot(last.tx, last.ty)) >= kWarmMinShift;
-    const bool limits = std::abs(last.tz) <= regc.max_tz && std::hypot(last.roll_deg, last.pitch_deg) <= regc.max_tilt_deg &&
-                        std::hypot(last.tx, last.ty) <= regc.max_txy && std::abs(last.yaw_deg) <= regc.max_yaw_deg;
-    if (config_.warm_start && recent && large && limits) {
+    const double frames_since = std::max(1.0, static_cast<double>(age) / static_cast<double>(kFramePeriodUs));
+    if (config_.warm_start && recent && large && within_limits(last)) {
       applied = s.carried_correction(q.pose);
       transform_points(s.mx, s.my, s.mz, n, applied);
       const Eigen::Vector3d wpivot = applied * pivot;
@@ -489,21 +496,31 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
                                          std::atan2(applied.linear()(1, 0), applied.linear()(0, 0)));
       RegistrationResult w = s.registration.run(mp, s.ground_cand, s.valid_idx, boundary, *s.map, wpivot,
                                                 std::atan2(wfwd.y(), wfwd.x()), start_xy_yaw,
-                                                std::max(1.0, static_cast<double>(age) / 100'000.0));
+                                                frames_since);
+      if (w.status == RegistrationStatus::kOk && w.stage1_ok) {
+        // The totals, from the composed correction: the shift at the vehicle, the turn about z,
+        // and the tilt left in the vehicle's heading frame (as stage 1 and 2 report theirs).
+        w.correction = w.correction * applied;
+        const Eigen::Vector3d shift = w.correction * pivot - pivot;
+        const Eigen::Matrix3d& rc = w.correction.linear();
+        const double turn = std::atan2(rc(1, 0), rc(0, 0));
+        const Eigen::Matrix3d rh = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        const Eigen::Matrix3d tilt =
+            rh.transpose() * Eigen::AngleAxisd(-turn, Eigen::Vector3d::UnitZ()).toRotationMatrix() * rc * rh;
+        w.tz = static_cast<float>(shift.z());
+        w.tx = static_cast<float>(shift.x());
+        w.ty = static_cast<float>(shift.y());
+        w.yaw_deg = static_cast<float>(turn / kDeg);
+        w.pitch_deg = static_cast<float>(std::asin(std::clamp(tilt(0, 2), -1.0, 1.0)) / kDeg);
+        w.roll_deg = static_cast<float>(std::atan2(tilt(2, 1), tilt(1, 1)) / kDeg);
+      }
       const bool cold_ok = rep.registration.status == RegistrationStatus::kOk && rep.registration.stage1_ok;
-      const bool warm_ok = w.status == RegistrationStatus::kOk && w.stage1_ok && w.stage2_ok;
-      if (warm_ok && (!cold_ok || !rep.registration.stage2_ok || w.fit < rep.registration.fit)) {
-        // Reported as totals: the start's parameters (as stored last frame) plus this run's.
+      // The total must be within the sanity limits too: a frame's own search is bounded by them.
+      const bool warm_ok = w.status == RegistrationStatus::kOk && w.stage1_ok && stage2_good(w) && within_limits(w);
+      if (warm_ok && (!cold_ok || !stage2_good(rep.registration) || w.fit < rep.registration.fit)) {
         w.warm = true;
-        w.tz += last.tz;
-        w.roll_deg += last.roll_deg;
-        w.pitch_deg += last.pitch_deg;
-        w.tx += last.tx;
-        w.ty += last.ty;
-        w.yaw_deg += last.yaw_deg;
         rep.registration = w;
         gd = gw;
-        start = applied;
       }
     }
     if (rep.registration.status == RegistrationStatus::kFailed) {
@@ -536,16 +553,15 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       rep.registration.carried = true;
       rep.registration.reason = "stage 1: too few ground points in the shrunk ROI; the last good correction carried";
       rep.registration.correction = s.carried_correction(q.pose);
-      start = Eigen::Isometry3d::Identity();
     } else if (rep.registration.stage1_ok) {
-      const Eigen::Isometry3d c = rep.registration.correction * start;  // the total
+      const Eigen::Isometry3d& c = rep.registration.correction;  // the total
       s.last_reg = rep.registration;
       s.corr_rotation_body = rv.transpose() * c.linear() * rv;
       s.corr_shift = c * pivot - pivot;
       s.corr_stamp = t_ref;
       s.have_corr = true;
     }
-    corr = rep.registration.correction * start;  // the whole correction
+    corr = rep.registration.correction;
     rep.pose = corr * q.pose;
     // The points carry `applied` already (a warm run was tried).
     const Eigen::Isometry3d rest = corr * applied.inverse();

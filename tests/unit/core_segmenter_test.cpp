@@ -834,11 +834,31 @@ TEST(Segmenter, AHeadingErrorGrowingPastOneFramesReachIsFollowedFromTheLastCorre
     EXPECT_GE(warm[k].road_rtp, 0.995) << "frame " << k;
   }
   EXPECT_FALSE(warm[0].warm);   // nothing to start from
-  EXPECT_FALSE(warm[1].warm);   // a correction too small to try it (0.25 degrees)
+  EXPECT_FALSE(warm[2].warm);   // frame 1's correction (0.25 degrees) too small to try it
   EXPECT_TRUE(warm[11].warm);   // out of the nav's reach: the run from the last correction won
   EXPECT_FALSE(warm[12].warm);  // the nav good again: the run from the nav won
   // On this straight, level road a heading error costs the labels little; still some.
   EXPECT_LT(cold[11].road_rtp, warm[11].road_rtp);
+
+  // Past the sanity limits (3 degrees): no total beyond them is applied, however it fits.
+  std::vector<double> far;
+  for (int k = 0; k <= 13; ++k) far.push_back(0.35 * k);  // to 4.55 degrees
+  SegmenterConfig cfg;
+  PriorMap map(sc.meta, sc.store, all_tiles());
+  Segmenter seg(cfg, sc.rig, &map);
+  for (std::size_t k = 0; k < far.size(); ++k) {
+    Eigen::Isometry3d nav = sc.true_vehicle;
+    nav.linear() = rotation_from_rpy_deg(0, 0, far[k]) * nav.linear();
+    const std::int64_t t = kT + static_cast<std::int64_t>(k) * 100'000;
+    PoseBuffer b;
+    for (int j = -4; j <= 8; ++j) b.push(test::sample_at(nav, t + j * 50'000));
+    sc.frame.meta.stamp_utc_us = t;
+    const FrameReport r = seg.segment(sc.frame.view(), b, sc.labels);
+    const double applied = rpy_deg_from_rotation((r.pose * nav.inverse()).linear()).z();
+    EXPECT_LE(std::abs(applied), cfg.registration.max_yaw_deg + 1e-3) << "frame " << k << ", nav off by " << far[k];
+    EXPECT_NEAR(r.registration.yaw_deg, applied, 0.01) << "frame " << k << ": the reported total is the applied one";
+  }
+  sc.frame.meta.stamp_utc_us = kT;
 }
 
 // Stage 2 alone: lateral and heading errors of the nav are recovered from the berms.

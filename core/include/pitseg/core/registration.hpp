@@ -71,8 +71,9 @@ struct RegistrationResult {
   bool starved = false;
   /// The segmenter applied its last good correction instead (a starved frame soon after one).
   bool carried = false;
-  /// The run started from the last frame's correction (SegmenterConfig::warm_start); the
-  /// figures below are the totals (that start plus this frame's increment).
+  /// The run from the last good correction won (SegmenterConfig::warm_start): the figures below
+  /// and `correction` are the totals (that start and this frame's increment composed); the fit
+  /// figures are the winning run's.
   bool warm = false;
   float tz = 0, roll_deg = 0, pitch_deg = 0;   ///< stage 1 (heading frame about the pivot)
   float tx = 0, ty = 0, yaw_deg = 0;           ///< stage 2 (map frame)
@@ -81,8 +82,8 @@ struct RegistrationResult {
   float scale = 0;               ///< robust scale of the final stage-1 residuals, m
   int iterations1 = 0, iterations2 = 0;
   std::uint32_t cells = 0;       ///< stage 2 cell pairs used
-  /// Stage 2's fit at the result: the pairs' robust loss at a fixed scale, without the priors,
-  /// per pair weight (lower is better; infinite when stage 2 did not run).
+  /// Stage 2's fit at its result: the pairs' robust loss at a fixed scale, without the priors,
+  /// per pair weight (lower is better; infinite when stage 2 did not get as far as its pairs).
   float fit = std::numeric_limits<float>::infinity();
   float cost_before = 0, cost_after = 0;  ///< stage 2 robust cost per pair weight, at the prior pose (first round's loss scale) and at the result (last round's)
   Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();  ///< map ← map (apply to points)
@@ -153,7 +154,7 @@ class Registration {
   std::vector<double> pair_q_;  // a pair's squared Mahalanobis distance (the loss scale's median)
   std::vector<std::int64_t> boundary_keys_;
   std::vector<std::uint8_t> coarse_;  // boundary-neighbourhood occupancy, 8-cell blocks
-  Eigen::Vector3d prior_ = Eigen::Vector3d::Zero();  // stage-2 estimate before the current round
+  Eigen::Vector3d prior_ = Eigen::Vector3d::Zero();  // the total before the current round: the start's and this run's estimate
 };
 
 }  // namespace pitseg::core

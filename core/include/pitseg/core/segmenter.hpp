@@ -92,13 +92,15 @@ struct SegmenterConfig {
   /// the map's). Not across a frame without a usable nav, nor when the height gate took the
   /// candidates (a nav jump). 0: always fall back.
   std::int64_t carry_correction_us = 2'000'000;
-  /// When the last good correction (at most carry_correction_us old, within registration's
-  /// sanity limits) turns by 0.5 degrees or shifts by 0.25 m or more, registration also runs from
-  /// it, rebuilt about this frame's pose, and the run whose stage 2 fits the map's boundary
-  /// structure better wins. The nav's error drifts slowly: a heading error too large for one
-  /// frame's search from the nav (about 2.5 degrees) is followed as it grows, while the run from
-  /// the nav keeps a scene that holds stage 2 poorly from walking the correction away. The second
-  /// run costs about one registration more, on those frames only. false: only from the nav.
+  /// When the last good correction (at most carry_correction_us old, so 0 there turns this off
+  /// too; its totals within registration's sanity limits) turns by 0.5 degrees or shifts by
+  /// 0.25 m horizontally or more, registration also runs from it, rebuilt about this frame's pose,
+  /// and the run whose stage 2 fits the map's boundary structure better wins, if its total is
+  /// within the sanity limits. The nav's error drifts slowly: a heading error too large for one
+  /// frame's search from the nav (about 2-2.5 degrees) is followed as it grows, up to the limits,
+  /// while the run from the nav keeps a scene that holds stage 2 poorly from walking the
+  /// correction away. On those frames only it costs a second registration and two more passes
+  /// over the points (about 0.5 ms on perturbed_nav's drive). false: only from the nav.
   bool warm_start = true;
   /// In a map-labelled frame, points on unmapped cells are labelled by the fallback when they are
   /// at least this fraction of the valid points; fewer are extrapolated from the map's edge (below)

@@ -799,6 +799,21 @@ TEST(Segmenter, AHeadingErrorGrowingPastOneFramesReachIsFollowedFromTheLastCorre
     bool warm;
     double road_rtp;
   };
+  // Frame k: the scan at kT + k * 0.1 s, the nav turned by err_deg about the vehicle.
+  auto nav_turned = [&](double err_deg) {
+    Eigen::Isometry3d nav = sc.true_vehicle;
+    nav.linear() = rotation_from_rpy_deg(0, 0, err_deg) * nav.linear();
+    return nav;
+  };
+  auto segment_at = [&](Segmenter& seg, std::size_t k, const Eigen::Isometry3d& nav) {
+    const std::int64_t t = kT + static_cast<std::int64_t>(k) * 100'000;
+    PoseBuffer b;
+    for (int j = -4; j <= 8; ++j) b.push(test::sample_at(nav, t + j * 50'000));
+    sc.frame.meta.stamp_utc_us = t;
+    const FrameReport r = seg.segment(sc.frame.view(), b, sc.labels);
+    sc.frame.meta.stamp_utc_us = kT;
+    return r;
+  };
   auto drive = [&](bool warm_start, const std::vector<double>& nav_err_deg) {
     SegmenterConfig cfg;
     cfg.warm_start = warm_start;
@@ -806,18 +821,11 @@ TEST(Segmenter, AHeadingErrorGrowingPastOneFramesReachIsFollowedFromTheLastCorre
     Segmenter seg(cfg, sc.rig, &map);
     std::vector<Step> out;
     for (std::size_t k = 0; k < nav_err_deg.size(); ++k) {
-      Eigen::Isometry3d nav = sc.true_vehicle;
-      nav.linear() = rotation_from_rpy_deg(0, 0, nav_err_deg[k]) * nav.linear();
-      const std::int64_t t = kT + static_cast<std::int64_t>(k) * 100'000;
-      PoseBuffer b;
-      for (int j = -4; j <= 8; ++j) b.push(test::sample_at(nav, t + j * 50'000));
-      sc.frame.meta.stamp_utc_us = t;
-      const FrameReport r = seg.segment(sc.frame.view(), b, sc.labels);
+      const FrameReport r = segment_at(seg, k, nav_turned(nav_err_deg[k]));
       EXPECT_EQ(r.registration.status, RegistrationStatus::kOk) << k << ": " << r.registration.reason;
       out.push_back({rpy_deg_from_rotation((sc.true_vehicle.inverse() * r.pose).linear()).z(),
                      r.registration.warm, sc.score(true).rtp});
     }
-    sc.frame.meta.stamp_utc_us = kT;
     return out;
   };
   std::vector<double> err;
@@ -847,18 +855,12 @@ TEST(Segmenter, AHeadingErrorGrowingPastOneFramesReachIsFollowedFromTheLastCorre
   PriorMap map(sc.meta, sc.store, all_tiles());
   Segmenter seg(cfg, sc.rig, &map);
   for (std::size_t k = 0; k < far.size(); ++k) {
-    Eigen::Isometry3d nav = sc.true_vehicle;
-    nav.linear() = rotation_from_rpy_deg(0, 0, far[k]) * nav.linear();
-    const std::int64_t t = kT + static_cast<std::int64_t>(k) * 100'000;
-    PoseBuffer b;
-    for (int j = -4; j <= 8; ++j) b.push(test::sample_at(nav, t + j * 50'000));
-    sc.frame.meta.stamp_utc_us = t;
-    const FrameReport r = seg.segment(sc.frame.view(), b, sc.labels);
+    const Eigen::Isometry3d nav = nav_turned(far[k]);
+    const FrameReport r = segment_at(seg, k, nav);
     const double applied = rpy_deg_from_rotation((r.pose * nav.inverse()).linear()).z();
     EXPECT_LE(std::abs(applied), cfg.registration.max_yaw_deg + 1e-3) << "frame " << k << ", nav off by " << far[k];
     EXPECT_NEAR(r.registration.yaw_deg, applied, 0.01) << "frame " << k << ": the reported total is the applied one";
   }
-  sc.frame.meta.stamp_utc_us = kT;
 }
 
 // Stage 2 alone: lateral and heading errors of the nav are recovered from the berms.

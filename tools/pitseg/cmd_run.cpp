@@ -33,7 +33,7 @@ struct RunOptions {
   std::string config;  // pitsegd YAML: its core.segmenter settings
   std::string report_csv;  // one row per frame of the core's report
   bool k_given = false;
-  bool no_roi = false, no_registration = false, no_stage2 = false, no_deskew = false;
+  bool no_roi = false, no_registration = false, no_stage2 = false, no_warm_start = false, no_deskew = false;
   bool no_fallback = false, frozen = false, fallback_only = false;
   float k = core::SegmenterConfig{}.background.k;
   bool quiet = false;
@@ -89,6 +89,7 @@ int run(const RunOptions& o) {
   if (o.no_roi) sc.use_roi = false;
   if (o.no_registration) sc.use_registration = false;
   if (o.no_stage2) sc.registration.stage2 = false;
+  if (o.no_warm_start) sc.warm_start = false;
   if (o.no_deskew) sc.deskew = false;
   if (o.no_fallback) sc.use_fallback = false;
   if (o.frozen) sc.background.frozen = true;
@@ -223,6 +224,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--no-roi", o->no_roi, "ablation: no ROI from map boundaries");
   cmd->add_flag("--no-registration", o->no_registration, "ablation: no registration");
   cmd->add_flag("--no-stage2", o->no_stage2, "registration stage 1 only");
+  cmd->add_flag("--no-warm-start", o->no_warm_start,
+                "registration from the nav only, never also from the last good correction");
   cmd->add_flag("--no-deskew", o->no_deskew, "one pose per frame");
   cmd->add_flag("--no-fallback", o->no_fallback, "leave unmappable points unclassified (3)");
   cmd->add_flag("--frozen", o->frozen, "never update the map's Gaussians online");

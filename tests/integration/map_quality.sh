@@ -3,7 +3,8 @@
 # -> pitseg map score against the simulator's truth. Guards the map's quality, not a tuned figure:
 # cells right >= 99 % (also with the cells left undecided counted as wrong), boundary points
 # within 1 m of >= 85 % of the true road edge (75 % before the builder closed gaps in its
-# boundary lines; 89 % after), boundary error median <= 0.3 m.
+# boundary lines; 89 % after), boundary error median <= 0.3 m. Then `map build --score-truth`:
+# the same tiles byte for byte, and map points and cells right >= 99 % by the survey points' truth.
 #   tests/integration/map_quality.sh <pitseg> <source dir> <scratch dir>
 set -euo pipefail
 pitseg=$1
@@ -26,3 +27,17 @@ awk -v c="$cells" -v u="$strict" -v m="$median" -v e="$covered" 'BEGIN {
   if (m > 0.3) { print "FAIL: boundary error median " m " m > 0.3 m"; bad = 1 }
   exit bad }'
 echo "PASS: cells right $cells % ($strict % with the undecided counted as wrong), edge covered $covered %, boundary median $median m"
+
+built=$("$pitseg" map build --survey "$out/survey" --out "$out/map_truth" --score-truth)
+line=$(echo "$built" | grep "against the survey points' truth") || { echo "FAIL: --score-truth printed no score"; echo "$built"; exit 1; }
+echo "$line"
+diff -r "$out/map/tiles" "$out/map_truth/tiles" > /dev/null || { echo "FAIL: --score-truth changed the tiles"; exit 1; }
+points=$(echo "$line" | sed -n 's/.*map points right \([0-9.]*\) %.*/\1/p')
+tcells=$(echo "$line" | sed -n 's/.*; cells right \([0-9.]*\) %.*/\1/p')
+[ -n "$points" ] && [ -n "$tcells" ] || { echo "FAIL: could not read the truth score"; exit 1; }
+awk -v p="$points" -v c="$tcells" 'BEGIN {
+  bad = 0
+  if (p < 99.0) { print "FAIL: map points right " p " % < 99 %"; bad = 1 }
+  if (c < 99.0) { print "FAIL: cells right by the survey points truth " c " % < 99 %"; bad = 1 }
+  exit bad }'
+echo "PASS: by the survey points' truth, map points right $points %, cells right $tcells %, tiles unchanged"

@@ -33,8 +33,10 @@ void surface(Pts& out, float x0, float x1, float y0, float y1, float step,
   }
 }
 
-/// Builds a map from `pts` seen by a sensor at `sensor` in 25 frames over 2.4 s (one pass).
-std::unique_ptr<MapBuilder> build(const Pts& pts, const Eigen::Vector3d& sensor, const BuildConfig& config = {}) {
+/// Builds a map from `pts` seen by a sensor at `sensor` in 25 frames over 2.4 s (one pass);
+/// truth, when given, is each point's truth label byte (scored by truth_score()).
+std::unique_ptr<MapBuilder> build(const Pts& pts, const Eigen::Vector3d& sensor, const BuildConfig& config = {},
+                                  const std::vector<std::uint8_t>& truth = {}) {
   core::Rig rig;  // lidar = vehicle frame, identity
   auto built = std::make_unique<MapBuilder>(config, rig);
   MapBuilder& b = *built;
@@ -64,7 +66,7 @@ std::unique_ptr<MapBuilder> build(const Pts& pts, const Eigen::Vector3d& sensor,
   for (int n = 0; n < 25; ++n) {
     f.meta.sequence = static_cast<std::uint64_t>(n);
     f.meta.stamp_utc_us = t0 + n * 100'000;
-    EXPECT_TRUE(b.add_frame(f.view(), poses, 0));
+    EXPECT_TRUE(b.add_frame(f.view(), poses, 0, truth));
   }
   b.finish();
   return built;
@@ -444,6 +446,66 @@ TEST(MapBuilder, AFewLevelPointsThatNoRuleMadeGroundLeaveTheCellUnknown) {
   const auto b0 = build(pts, {0.0, 0.0, 3.0}, off);
   EXPECT_EQ(cell(b0, 30.25, 2.75).cls, core::CellClass::kNonGround);
   EXPECT_EQ(b0->stats().cells_undecided, 0U);
+}
+
+// --score-truth judges the labels by the truth of the survey points themselves. A road, a
+// berm's face, and at its top a level lip whose points the truth calls ground (a bench floor's
+// edge, the floor itself beyond it unseen): the builder calls the lip non-ground, as a berm's
+// crest. The score counts exactly the lip's map points and cells wrong; points of the ignore
+// band (class 3, the toe) count for neither side; and the truth changes no label.
+TEST(MapBuilder, TheTruthScoreJudgesEachPointAndCellByTheSurveyPointsInIt) {
+  Pts pts;
+  std::vector<std::uint8_t> truth;
+  surface(pts, 10.0F, 26.0F, -4.0F, 4.0F, 0.1F, [](float x, float) {
+    if (x < 24.0F) return 0.0F;   // road
+    if (x < 25.5F) return x - 24.0F;  // face, 45 degrees
+    return 1.5F;                   // the lip: 0.5 m level, nothing seen beyond
+  });
+  std::size_t lip = 0, toe = 0;
+  for (const Eigen::Vector3f& p : pts) {
+    if (p.x() >= 25.5F) {
+      truth.push_back(0x01);
+      ++lip;
+    } else if (p.x() >= 23.8F && p.x() < 24.2F) {
+      truth.push_back(0x03);  // the toe band
+      ++toe;
+    } else {
+      truth.push_back(p.x() < 24.0F ? 0x81 : 0x02);
+    }
+  }
+  ASSERT_GT(lip, 100U);
+  ASSERT_GT(toe, 100U);
+  const auto b = build(pts, {0.0, 0.0, 3.0}, {}, truth);
+  const auto plain = build(pts, {0.0, 0.0, 3.0});
+  ASSERT_NE(cell(b, 25.75, 0.25).cls, core::CellClass::kGround) << "the lip reads as a crest";
+  const TruthScore& s = b->truth_score();
+  // The lip's map points (voxel centroids at x >= 25.5, labelled non-ground) are the wrong ones.
+  std::size_t lip_voxels = 0, toe_voxels = 0;
+  for (const LabelledPoint& p : b->points()) {
+    if (p.x >= 25.5F) ++lip_voxels;
+    if (p.x >= 23.8F && p.x < 24.2F) ++toe_voxels;
+  }
+  ASSERT_GT(lip_voxels, 100U);
+  EXPECT_EQ(s.points_scored - s.points_right, lip_voxels);
+  EXPECT_EQ(s.points_scored + toe_voxels, b->points().size()) << "the toe band's voxels are not scored";
+  // Cells: all 32 x 16 but the two rows holding the toe band's points (x 23.5 .. 24.5) are
+  // scored; the lip's row (x 25.5 .. 26, 16 cells along y) is the only wrong one.
+  EXPECT_EQ(s.cells_ignored, 2U * 16U);
+  EXPECT_EQ(s.cells_scored, 30U * 16U);
+  EXPECT_EQ(s.ground_as_nonground, 16U);
+  EXPECT_EQ(s.nonground_as_ground, 0U);
+  EXPECT_EQ(s.cells_right + s.ground_as_nonground, s.cells_scored);
+  // Nothing else changes.
+  EXPECT_EQ(plain->truth_score().points_scored, 0U);
+  EXPECT_EQ(plain->truth_score().cells_scored, 0U);
+  ASSERT_EQ(plain->points().size(), b->points().size());
+  for (std::size_t i = 0; i < b->points().size(); ++i) {
+    ASSERT_EQ(plain->points()[i].ground, b->points()[i].ground) << i;
+  }
+  ASSERT_EQ(plain->tiles().size(), b->tiles().size());
+  for (std::size_t t = 0; t < b->tiles().size(); ++t) {
+    EXPECT_EQ(plain->tiles()[t].cell_class, b->tiles()[t].cell_class);
+  }
 }
 
 }  // namespace

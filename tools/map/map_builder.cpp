@@ -44,11 +44,13 @@ struct Voxel {
   std::uint64_t last_frame = ~0ULL;
   std::uint16_t frames = 0;
   std::uint8_t passes = 0;
+  std::uint32_t truth_ground = 0, truth_nonground = 0, truth_ignore = 0;  // survey points per truth class (scoring only)
 };
 
 struct Point {
   float x, y, z;
   std::uint8_t label = 0;
+  std::uint32_t truth_ground = 0, truth_nonground = 0, truth_ignore = 0;
 };
 
 struct Cell {
@@ -148,6 +150,8 @@ struct MapBuilder::Impl {
     return {up, down};
   }
   void make_tiles();
+  void score_truth();
+  TruthScore truth;
 };
 
 MapBuilder::MapBuilder(const BuildConfig& config, const core::Rig& rig)
@@ -164,9 +168,11 @@ MapBuilder::~MapBuilder() = default;
 const std::vector<core::MapTile>& MapBuilder::tiles() const noexcept { return impl_->tiles; }
 const std::vector<LabelledPoint>& MapBuilder::points() const noexcept { return impl_->out_points; }
 const BuildStats& MapBuilder::stats() const noexcept { return impl_->stats; }
+const TruthScore& MapBuilder::truth_score() const noexcept { return impl_->truth; }
 const BuildConfig& MapBuilder::config() const noexcept { return impl_->config; }
 
-bool MapBuilder::add_frame(const core::FrameView& f, const core::PoseBuffer& poses, int pass) {
+bool MapBuilder::add_frame(const core::FrameView& f, const core::PoseBuffer& poses, int pass,
+                           std::span<const std::uint8_t> truth) {
   Impl& s = *impl_;
   ++s.stats.frames;
   const std::int64_t t_ref = (f.meta != nullptr ? f.meta->stamp_utc_us : 0) + 50'000;
@@ -211,6 +217,12 @@ bool MapBuilder::add_frame(const core::FrameView& f, const core::PoseBuffer& pos
       if (vx.frames < 65535) ++vx.frames;
     }
     vx.passes |= static_cast<std::uint8_t>(1U << (pass & 7));
+    if (i < truth.size()) {
+      const unsigned tc = truth[i] & 0x03U;
+      vx.truth_ground += tc == 1 ? 1U : 0U;
+      vx.truth_nonground += tc == 2 ? 1U : 0U;
+      vx.truth_ignore += tc == 3 ? 1U : 0U;
+    }
     const double cv = s.config.transient_voxel;
     Voxel& cx = s.coarse[voxel_key(floor_div(s.mx[i], cv), floor_div(s.my[i], cv), floor_div(s.mz[i], cv))];
     if (cx.n == 0) cx.t_first = t;
@@ -258,7 +270,8 @@ void MapBuilder::Impl::filter_voxels() {
       ++stats.voxels_transient;
       continue;
     }
-    points.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(z), 0});
+    points.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(z), 0, v.truth_ground,
+                      v.truth_nonground, v.truth_ignore});
   }
   coarse.clear();
   // Deterministic order regardless of the hash map's iteration order.
@@ -975,6 +988,42 @@ void MapBuilder::finish() {
   s.fill_holes();
   s.undecided();
   s.make_tiles();
+  s.score_truth();
+}
+
+void MapBuilder::Impl::score_truth() {
+  // A voxel (map point) or cell is scored where the survey points in it carried a truth label and
+  // one class holds the majority; ignore-band points (class 3) count for neither, and a cell
+  // holding any is not scored (the toe band, which `map score` leaves out too).
+  for (const Point& p : points) {
+    if (p.truth_ground == p.truth_nonground || (p.label != kGround && p.label != kNonGround)) continue;
+    ++truth.points_scored;
+    if ((p.label == kGround) == (p.truth_ground > p.truth_nonground)) ++truth.points_right;
+  }
+  for (const Cell& cl : cells) {
+    std::uint64_t g = 0, ng = 0, ig = 0;
+    for (std::uint32_t k : cl.pts) {
+      g += points[k].truth_ground;
+      ng += points[k].truth_nonground;
+      ig += points[k].truth_ignore;
+    }
+    if (ig > 0) {
+      ++truth.cells_ignored;
+      continue;
+    }
+    if (g == ng) continue;
+    if (cl.cls == static_cast<std::uint8_t>(core::CellClass::kUnknown)) {
+      ++truth.cells_undecided;
+      continue;
+    }
+    ++truth.cells_scored;
+    const bool map_ground = cl.cls == static_cast<std::uint8_t>(core::CellClass::kGround);
+    if (map_ground == (g > ng)) {
+      ++truth.cells_right;
+    } else {
+      ++(map_ground ? truth.nonground_as_ground : truth.ground_as_nonground);
+    }
+  }
 }
 
 }  // namespace pitseg::tools::map

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,23 @@ struct BuildStats {
   std::uint64_t packets_without_pose = 0, frames_without_pose = 0;
 };
 
+/// The labels scored against the truth of the survey points themselves (simulated surveys, whose
+/// truth/NNNNNN.label gives each point's class): a map point (voxel) is right when its label is
+/// the class most of the survey points in it carry; a cell, when its class is the class most of
+/// the survey points in it carry. Unlike `pitseg map score`, which takes the truth of the highest
+/// surface at the cell's centre, this judges what the survey saw: a cell straddling a face's crest
+/// whose centre lies on the unseen bench floor beyond is judged by the face points seen in it.
+/// Ties and points of the ignore band (class 3) are not scored, nor cells holding any such point
+/// (the toe band, which `pitseg map score` leaves out too). Mixed cells count as non-ground, as
+/// in `pitseg map score`.
+struct TruthScore {
+  std::uint64_t points_scored = 0, points_right = 0;
+  std::uint64_t cells_scored = 0, cells_right = 0;
+  std::uint64_t ground_as_nonground = 0, nonground_as_ground = 0;
+  std::uint64_t cells_undecided = 0;  ///< written unknown though their points carry a class (not scored)
+  std::uint64_t cells_ignored = 0;    ///< holding ignore-band points (not scored)
+};
+
 /// A map point after labelling (voxel centroid), map frame.
 struct LabelledPoint {
   float x, y, z;
@@ -85,8 +103,11 @@ class MapBuilder {
   ~MapBuilder();
 
   /// Deskews one survey frame with the poses and accumulates it. pass numbers the survey
-  /// recording (0..7). Returns false when the frame had no usable pose.
-  bool add_frame(const core::FrameView& frame, const core::PoseBuffer& poses, int pass);
+  /// recording (0..7). Returns false when the frame had no usable pose. truth, when given, holds
+  /// the simulator's truth label byte of each of the frame's points (same index): it feeds
+  /// truth_score() and changes nothing else.
+  bool add_frame(const core::FrameView& frame, const core::PoseBuffer& poses, int pass,
+                 std::span<const std::uint8_t> truth = {});
 
   /// Labels, extracts boundaries and builds the tiles. Call once.
   void finish();
@@ -94,6 +115,8 @@ class MapBuilder {
   [[nodiscard]] const std::vector<core::MapTile>& tiles() const noexcept;
   [[nodiscard]] const std::vector<LabelledPoint>& points() const noexcept;
   [[nodiscard]] const BuildStats& stats() const noexcept;
+  /// After finish(): the labels against the survey points' truth (all zero without truth).
+  [[nodiscard]] const TruthScore& truth_score() const noexcept;
   [[nodiscard]] const BuildConfig& config() const noexcept;
 
  private:

@@ -1,13 +1,16 @@
 // pitseg map build | info | view: the prior map from survey drives.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
 
+#include "common/label_io.hpp"
 #include "common/nav_loader.hpp"
 #include "common/progress.hpp"
 #include "common/recording.hpp"
@@ -31,19 +34,58 @@ struct BuildOptions {
   std::vector<std::string> poses;
   map::BuildConfig config;
   bool force = false;
+  bool score_truth = false;
 };
 
-// Hands every assembled frame to the builder.
+// Hands every assembled frame to the builder; with a truth folder (--score-truth), with the
+// truth labels of the simulator's frame of the same first-packet stamp.
 class BuilderSink : public drivers::rsm1::FrameSink {
  public:
-  BuilderSink(map::MapBuilder& b, const core::PoseBuffer& p, int pass) : builder_(b), poses_(p), pass_(pass) {}
+  BuilderSink(map::MapBuilder& b, const core::PoseBuffer& p, int pass, const std::string& truth_dir)
+      : builder_(b), poses_(p), pass_(pass), truth_dir_(truth_dir) {
+    if (truth_dir_.empty()) return;
+    for (const FrameRecord& r : read_frames_csv(fs::path(truth_dir_) / kFramesCsv)) {
+      truth_frames_.emplace_back(r.stamp_utc_us, r.frame);
+    }
+    std::sort(truth_frames_.begin(), truth_frames_.end());
+  }
   core::Frame* acquire_frame() noexcept override { return &frame_; }
-  void frame_ready(core::Frame& f) noexcept override { (void)builder_.add_frame(f.view(), poses_, pass_); }
+  void frame_ready(core::Frame& f) noexcept override {
+    std::span<const std::uint8_t> truth;
+    if (!truth_frames_.empty() && f.view().meta != nullptr) {
+      const std::int64_t stamp = f.view().meta->stamp_utc_us;
+      auto it = std::lower_bound(truth_frames_.begin(), truth_frames_.end(),
+                                 std::pair<std::int64_t, std::uint64_t>{stamp - kToleranceUs, 0});
+      if (it != truth_frames_.end() && std::llabs(it->first - stamp) <= kToleranceUs) {
+        try {
+          const fs::path file = frame_file(truth_dir_, it->second, kLabelExt);
+          read_labels(file, labels_);
+          if (labels_.size() == f.size()) {
+            truth = labels_;
+          } else if (++truth_errors_ <= 3) {
+            std::fprintf(stderr, "warning: %s: %zu labels for a frame of %zu points: not scored\n",
+                         file.string().c_str(), labels_.size(), f.size());
+          }
+        } catch (const std::exception& e) {
+          if (++truth_errors_ <= 3) std::fprintf(stderr, "warning: %s\n", e.what());
+        }
+      } else if (++truth_missing_ <= 3) {
+        std::fprintf(stderr, "warning: no truth frame within 5 ms of the frame at %lld us: not scored\n",
+                     static_cast<long long>(stamp));
+      }
+    }
+    (void)builder_.add_frame(f.view(), poses_, pass_, truth);
+  }
 
  private:
+  static constexpr std::int64_t kToleranceUs = 5'000;
   map::MapBuilder& builder_;
   const core::PoseBuffer& poses_;
   int pass_;
+  std::string truth_dir_;
+  std::vector<std::pair<std::int64_t, std::uint64_t>> truth_frames_;  // (stamp, frame), sorted
+  std::vector<std::uint8_t> labels_;
+  std::uint64_t truth_errors_ = 0, truth_missing_ = 0;
   core::Frame frame_;
 };
 
@@ -70,6 +112,11 @@ int run_build(const BuildOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Recording> recs;
   for (const auto& s : o.surveys) recs.push_back(open_recording(s));
+  if (o.score_truth) {
+    for (const auto& r : recs) {
+      if (r.truth.empty()) throw std::runtime_error(r.dir + ": --score-truth needs a truth/ folder (a simulated survey)");
+    }
+  }
   const std::string rig_path = !o.rig.empty() ? o.rig : recs.front().rig;
   if (rig_path.empty()) throw std::runtime_error("no rig: pass --rig or put rig.yaml in the survey folder");
   const core::Rig rig = config::load_rig(rig_path);
@@ -82,7 +129,7 @@ int run_build(const BuildOptions& o) {
     const auto samples = survey_poses(recs[k], o.poses.empty() ? "" : o.poses[k], rig);
     if (samples.empty()) throw std::runtime_error(recs[k].dir + ": no pose samples");
     const core::PoseBuffer poses = make_pose_buffer(samples);
-    BuilderSink sink(builder, poses, static_cast<int>(k));
+    BuilderSink sink(builder, poses, static_cast<int>(k), o.score_truth ? recs[k].truth : std::string{});
     drivers::rsm1::Receiver receiver(drivers::rsm1::ReceiverConfig{}, sink);
     drivers::net::PcapSource source({recs[k].lidar, {6699, 7788}, 0.0});
     drivers::net::Datagram d;
@@ -136,6 +183,18 @@ int run_build(const BuildOptions& o) {
               static_cast<unsigned long long>(st.cells_undecided));
   std::printf("  tiles %llu; times: accumulate %.1f s, label %.1f s, write %.1f s\n",
               static_cast<unsigned long long>(st.tiles), secs(t0, t1), secs(t1, t2), secs(t2, t3));
+  if (o.score_truth) {
+    const map::TruthScore& ts = builder.truth_score();
+    auto pct = [](std::uint64_t a, std::uint64_t b) { return b == 0 ? 0.0 : 100.0 * static_cast<double>(a) / static_cast<double>(b); };
+    std::printf("  against the survey points' truth: map points right %.3f %% (%llu of %llu); cells right %.3f %% "
+                "(%llu of %llu; truth ground as non-ground %llu, non-ground as ground %llu; undecided %llu, in the ignore band %llu)\n",
+                pct(ts.points_right, ts.points_scored), static_cast<unsigned long long>(ts.points_right),
+                static_cast<unsigned long long>(ts.points_scored), pct(ts.cells_right, ts.cells_scored),
+                static_cast<unsigned long long>(ts.cells_right), static_cast<unsigned long long>(ts.cells_scored),
+                static_cast<unsigned long long>(ts.ground_as_nonground),
+                static_cast<unsigned long long>(ts.nonground_as_ground),
+                static_cast<unsigned long long>(ts.cells_undecided), static_cast<unsigned long long>(ts.cells_ignored));
+  }
   if (st.frames_without_pose > 0) {
     std::printf("  warning: %llu frames had no pose and were skipped\n",
                 static_cast<unsigned long long>(st.frames_without_pose));
@@ -185,6 +244,9 @@ void add_map_command(CLI::App& app) {
   build->add_option("--max-range", b->config.max_range, "ignore points farther than this, m")->capture_default_str();
   build->add_option("--max-slope", b->config.max_ground_slope_deg, "steepest ground, degrees")->capture_default_str();
   build->add_flag("--force", b->force, "replace an existing map");
+  build->add_flag("--score-truth", b->score_truth,
+                  "simulated surveys: score the labels against the truth of the survey points in each map point "
+                  "and cell (what the survey saw; `map score` judges each cell by the surface at its centre)");
   build->callback([b]() {
     if ((b->config.tile_cells & (b->config.tile_cells - 1)) != 0) {
       throw CLI::ValidationError("--tile-cells", "must be a power of two");

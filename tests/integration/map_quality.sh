@@ -32,6 +32,9 @@ built=$("$pitseg" map build --survey "$out/survey" --out "$out/map_truth" --scor
 line=$(echo "$built" | grep "against the survey points' truth") || { echo "FAIL: --score-truth printed no score"; echo "$built"; exit 1; }
 echo "$line"
 diff -r "$out/map/tiles" "$out/map_truth/tiles" > /dev/null || { echo "FAIL: --score-truth changed the tiles"; exit 1; }
+frames=$(echo "$line" | sed -n 's/.*(truth for \([0-9]*\) of \([0-9]*\) frames).*/\1 \2/p')
+[ -n "$frames" ] && [ "$(echo "$frames" | cut -d' ' -f1)" = "$(echo "$frames" | cut -d' ' -f2)" ] ||
+  { echo "FAIL: not every survey frame found its truth ($frames)"; exit 1; }
 points=$(echo "$line" | sed -n 's/.*map points right \([0-9.]*\) %.*/\1/p')
 tcells=$(echo "$line" | sed -n 's/.*; cells right \([0-9.]*\) %.*/\1/p')
 [ -n "$points" ] && [ -n "$tcells" ] || { echo "FAIL: could not read the truth score"; exit 1; }

@@ -456,13 +456,19 @@ TEST(MapBuilder, AFewLevelPointsThatNoRuleMadeGroundLeaveTheCellUnknown) {
 TEST(MapBuilder, TheTruthScoreJudgesEachPointAndCellByTheSurveyPointsInIt) {
   Pts pts;
   std::vector<std::uint8_t> truth;
+  // First, points the builder drops (closer than min_range): a truth looked up by the position
+  // among the kept points instead of the frame's point index would be off by as many.
+  surface(pts, 1.0F, 3.0F, -1.0F, 1.0F, 0.1F, [](float, float) { return 0.0F; });
+  const std::size_t dropped = pts.size();
+  truth.assign(dropped, 0x02);
   surface(pts, 10.0F, 26.0F, -4.0F, 4.0F, 0.1F, [](float x, float) {
     if (x < 24.0F) return 0.0F;   // road
     if (x < 25.5F) return x - 24.0F;  // face, 45 degrees
     return 1.5F;                   // the lip: 0.5 m level, nothing seen beyond
   });
   std::size_t lip = 0, toe = 0;
-  for (const Eigen::Vector3f& p : pts) {
+  for (std::size_t i = dropped; i < pts.size(); ++i) {
+    const Eigen::Vector3f& p = pts[i];
     if (p.x() >= 25.5F) {
       truth.push_back(0x01);
       ++lip;
@@ -504,8 +510,10 @@ TEST(MapBuilder, TheTruthScoreJudgesEachPointAndCellByTheSurveyPointsInIt) {
   }
   ASSERT_EQ(plain->tiles().size(), b->tiles().size());
   for (std::size_t t = 0; t < b->tiles().size(); ++t) {
-    EXPECT_EQ(plain->tiles()[t].cell_class, b->tiles()[t].cell_class);
+    EXPECT_EQ(core::encode_tile(plain->tiles()[t]), core::encode_tile(b->tiles()[t])) << "tile " << t;
   }
+  EXPECT_EQ(s.frames_with_truth, 25U);
+  EXPECT_EQ(plain->truth_score().frames_with_truth, 0U);
 }
 
 }  // namespace

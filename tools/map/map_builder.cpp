@@ -41,16 +41,17 @@ struct Voxel {
   // Hits while the voxel was within dense_range of the sensor (first/last such frame, count).
   std::uint64_t near_first = 0, near_last = 0, near_counted = ~0ULL;
   std::uint16_t near_frames = 0;
+  // Survey points of each truth class, saturating (--score-truth only; in near_frames' padding).
+  std::uint16_t truth_ground = 0, truth_nonground = 0, truth_ignore = 0;
   std::uint64_t last_frame = ~0ULL;
   std::uint16_t frames = 0;
   std::uint8_t passes = 0;
-  std::uint32_t truth_ground = 0, truth_nonground = 0, truth_ignore = 0;  // survey points per truth class (scoring only)
 };
 
 struct Point {
   float x, y, z;
   std::uint8_t label = 0;
-  std::uint32_t truth_ground = 0, truth_nonground = 0, truth_ignore = 0;
+  std::uint16_t truth_ground = 0, truth_nonground = 0, truth_ignore = 0;
 };
 
 struct Cell {
@@ -175,6 +176,7 @@ bool MapBuilder::add_frame(const core::FrameView& f, const core::PoseBuffer& pos
                            std::span<const std::uint8_t> truth) {
   Impl& s = *impl_;
   ++s.stats.frames;
+  if (!truth.empty()) ++s.truth.frames_with_truth;
   const std::int64_t t_ref = (f.meta != nullptr ? f.meta->stamp_utc_us : 0) + 50'000;
   const core::PoseQuery q = poses.at(t_ref);
   if (!q.ok()) {
@@ -219,9 +221,9 @@ bool MapBuilder::add_frame(const core::FrameView& f, const core::PoseBuffer& pos
     vx.passes |= static_cast<std::uint8_t>(1U << (pass & 7));
     if (i < truth.size()) {
       const unsigned tc = truth[i] & 0x03U;
-      vx.truth_ground += tc == 1 ? 1U : 0U;
-      vx.truth_nonground += tc == 2 ? 1U : 0U;
-      vx.truth_ignore += tc == 3 ? 1U : 0U;
+      std::uint16_t* count = tc == 1 ? &vx.truth_ground : tc == 2 ? &vx.truth_nonground
+                             : tc == 3 ? &vx.truth_ignore : nullptr;
+      if (count != nullptr && *count < std::numeric_limits<std::uint16_t>::max()) ++*count;
     }
     const double cv = s.config.transient_voxel;
     Voxel& cx = s.coarse[voxel_key(floor_div(s.mx[i], cv), floor_div(s.my[i], cv), floor_div(s.mz[i], cv))];
@@ -992,11 +994,11 @@ void MapBuilder::finish() {
 }
 
 void MapBuilder::Impl::score_truth() {
-  // A voxel (map point) or cell is scored where the survey points in it carried a truth label and
-  // one class holds the majority; ignore-band points (class 3) count for neither, and a cell
-  // holding any is not scored (the toe band, which `map score` leaves out too).
+  // A voxel (map point) or cell is scored where one truth class holds the majority of the survey
+  // points in it; ignore-band points (class 3) count for neither side, and a cell holding any is
+  // not scored (the toe band, which `map score` leaves out too).
   for (const Point& p : points) {
-    if (p.truth_ground == p.truth_nonground || (p.label != kGround && p.label != kNonGround)) continue;
+    if (p.truth_ground == p.truth_nonground) continue;
     ++truth.points_scored;
     if ((p.label == kGround) == (p.truth_ground > p.truth_nonground)) ++truth.points_right;
   }

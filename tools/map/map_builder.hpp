@@ -78,15 +78,19 @@ struct BuildStats {
 /// the survey points in it carry. Unlike `pitseg map score`, which takes the truth of the highest
 /// surface at the cell's centre, this judges what the survey saw: a cell straddling a face's crest
 /// whose centre lies on the unseen bench floor beyond is judged by the face points seen in it.
-/// Ties and points of the ignore band (class 3) are not scored, nor cells holding any such point
-/// (the toe band, which `pitseg map score` leaves out too). Mixed cells count as non-ground, as
-/// in `pitseg map score`.
+/// - Ignore-band points (class 3) count for neither side: a voxel of 1 ground and 9 ignore-band
+///   points is scored as ground. A cell holding any ignore-band point is not scored (the toe band,
+///   which `pitseg map score` leaves out too).
+/// - Ties are not scored, so cells without points (interpolated ground, which `map score` does
+///   score) never are; nor are the points of voxels the transient test removed.
+/// - Mixed cells count as non-ground, as in `pitseg map score`.
 struct TruthScore {
   std::uint64_t points_scored = 0, points_right = 0;
   std::uint64_t cells_scored = 0, cells_right = 0;
   std::uint64_t ground_as_nonground = 0, nonground_as_ground = 0;
   std::uint64_t cells_undecided = 0;  ///< written unknown though their points carry a class (not scored)
   std::uint64_t cells_ignored = 0;    ///< holding ignore-band points (not scored)
+  std::uint64_t frames_with_truth = 0;  ///< frames add_frame() was given truth labels for
 };
 
 /// A map point after labelling (voxel centroid), map frame.

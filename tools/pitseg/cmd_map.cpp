@@ -3,8 +3,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <memory>
@@ -185,15 +185,17 @@ int run_build(const BuildOptions& o) {
               static_cast<unsigned long long>(st.tiles), secs(t0, t1), secs(t1, t2), secs(t2, t3));
   if (o.score_truth) {
     const map::TruthScore& ts = builder.truth_score();
-    auto pct = [](std::uint64_t a, std::uint64_t b) { return b == 0 ? 0.0 : 100.0 * static_cast<double>(a) / static_cast<double>(b); };
-    std::printf("  against the survey points' truth: map points right %.3f %% (%llu of %llu); cells right %.3f %% "
-                "(%llu of %llu; truth ground as non-ground %llu, non-ground as ground %llu; undecided %llu, in the ignore band %llu)\n",
-                pct(ts.points_right, ts.points_scored), static_cast<unsigned long long>(ts.points_right),
-                static_cast<unsigned long long>(ts.points_scored), pct(ts.cells_right, ts.cells_scored),
-                static_cast<unsigned long long>(ts.cells_right), static_cast<unsigned long long>(ts.cells_scored),
-                static_cast<unsigned long long>(ts.ground_as_nonground),
-                static_cast<unsigned long long>(ts.nonground_as_ground),
-                static_cast<unsigned long long>(ts.cells_undecided), static_cast<unsigned long long>(ts.cells_ignored));
+    using ull = unsigned long long;
+    auto pct = [](std::uint64_t a, std::uint64_t b) {
+      return b == 0 ? 0.0 : 100.0 * static_cast<double>(a) / static_cast<double>(b);
+    };
+    std::printf("  against the survey points' truth (truth for %llu of %llu frames): map points right %.3f %% "
+                "(%llu of %llu); cells right %.3f %% (%llu of %llu; truth ground as non-ground %llu, "
+                "non-ground as ground %llu; undecided %llu, in the ignore band %llu)\n",
+                ull{ts.frames_with_truth}, ull{st.frames}, pct(ts.points_right, ts.points_scored),
+                ull{ts.points_right}, ull{ts.points_scored}, pct(ts.cells_right, ts.cells_scored),
+                ull{ts.cells_right}, ull{ts.cells_scored}, ull{ts.ground_as_nonground},
+                ull{ts.nonground_as_ground}, ull{ts.cells_undecided}, ull{ts.cells_ignored});
   }
   if (st.frames_without_pose > 0) {
     std::printf("  warning: %llu frames had no pose and were skipped\n",

@@ -51,7 +51,7 @@ core:                                   # the 10 Hz core loop
     use_roi: true                       # ROI from the map's boundaries
     use_registration: true              # register every frame to the map
     registration_stage2: true           # registration stage 2 ([tx, ty, yaw] on boundary structure)
-    registration_warm_start: true       # registration also runs from the last good correction when it is 0.5 deg / 0.25 m or more; the better stage-2 fit wins
+    registration_warm_start: true       # registration also runs from the last good correction when it is 0.5 deg / 0.25 m or more, and again from its own result when it moves that far; the lower stage-2 fit x stage-1 RMS wins
     use_fallback: true                  # map-free fallback where the map cannot be used (else: unclassified)
     min_fix: rtk-float                  # worse nav falls back: none | dead-reckoning | single | dgps | rtk-float | rtk-fixed
     min_coverage: 0.25                  # fraction of valid points on mapped cells needed

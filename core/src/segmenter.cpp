@@ -467,9 +467,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     // A second run from the last good correction (a warm start), when that correction is large
     // and within the sanity limits: the nav's error drifts slowly, so a heading error too large
     // for one frame's search from the nav (its basin is about 2.5 degrees) is followed as it
-    // grows. The run that fits the boundary structure better wins (stage 2's loss at one scale);
-    // a scene that holds stage 2 poorly cannot walk the correction away from the nav, since the
-    // run from the nav is always there to compare.
+    // grows. The run whose two stages fit better wins (better(), below); a scene that holds
+    // stage 2 poorly cannot walk the correction away from the nav, since the run from the nav is
+    // always there to compare.
     Eigen::Isometry3d applied = Eigen::Isometry3d::Identity();  // on the points now (map <- map)
     const RegistrationResult& last = s.last_reg;
     const RegistrationConfig& regc = config_.registration;
@@ -481,22 +481,28 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     auto stage2_good = [&regc](const RegistrationResult& r) {
       return r.stage2_ok && r.cells >= regc.min_cells && std::isfinite(r.fit);
     };
-    const bool large = std::abs(static_cast<double>(last.yaw_deg)) >= kWarmMinYawDeg ||
-                       static_cast<double>(std::hypot(last.tx, last.ty)) >= kWarmMinShift;
-    const double frames_since = std::max(1.0, static_cast<double>(age) / static_cast<double>(kFramePeriodUs));
-    if (config_.warm_start && recent && large && within_limits(last)) {
-      applied = s.carried_correction(q.pose);
-      transform_points(s.mx, s.my, s.mz, n, applied);
+    auto is_large = [](const RegistrationResult& r) {
+      return std::abs(static_cast<double>(r.yaw_deg)) >= kWarmMinYawDeg ||
+             static_cast<double>(std::hypot(r.tx, r.ty)) >= kWarmMinShift;
+    };
+    // Registration again from `start` (a total correction, map <- map; start_shift its shift at
+    // the vehicle): the points moved there, the candidates gathered again about the moved pose,
+    // stage 2's weak prior on the total and its step prior (step_frames frame periods) on the
+    // increment. The result's correction and figures are the totals.
+    auto run_from = [&](const Eigen::Isometry3d& start, const Eigen::Vector3d& start_shift, double step_frames,
+                        Gathered& gw) {
+      const Eigen::Isometry3d delta = start * applied.inverse();
+      if (!delta.isApprox(Eigen::Isometry3d::Identity())) transform_points(s.mx, s.my, s.mz, n, delta);
+      applied = start;
       const Eigen::Vector3d wpivot = applied * pivot;
       const Eigen::Vector3d wfwd = applied.linear() * fwd;
-      const Gathered gw = gather(static_cast<float>(wpivot.x()), static_cast<float>(wpivot.y()));
+      gw = gather(static_cast<float>(wpivot.x()), static_cast<float>(wpivot.y()));
       // The start's share of stage 2's parameters (its shift at the vehicle, its turn about z),
       // so that stage 2's prior acts on the total, and its step prior on the change.
-      const Eigen::Vector3d start_xy_yaw(s.corr_shift.x(), s.corr_shift.y(),
+      const Eigen::Vector3d start_xy_yaw(start_shift.x(), start_shift.y(),
                                          std::atan2(applied.linear()(1, 0), applied.linear()(0, 0)));
       RegistrationResult w = s.registration.run(mp, s.ground_cand, s.valid_idx, boundary, *s.map, wpivot,
-                                                std::atan2(wfwd.y(), wfwd.x()), start_xy_yaw,
-                                                frames_since);
+                                                std::atan2(wfwd.y(), wfwd.x()), start_xy_yaw, step_frames);
       if (w.status == RegistrationStatus::kOk && w.stage1_ok) {
         // The totals, from the composed correction: the shift at the vehicle, the turn about z,
         // and the tilt left in the vehicle's heading frame (as stage 1 and 2 report theirs).
@@ -514,10 +520,41 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
         w.pitch_deg = static_cast<float>(std::asin(std::clamp(tilt(0, 2), -1.0, 1.0)) / kDeg);
         w.roll_deg = static_cast<float>(std::atan2(tilt(2, 1), tilt(1, 1)) / kDeg);
       }
+      return w;
+    };
+    // The total must be within the sanity limits too: a frame's own search is bounded by them.
+    auto usable = [&](const RegistrationResult& r) {
+      return r.status == RegistrationStatus::kOk && r.stage1_ok && stage2_good(r) && within_limits(r);
+    };
+    // Of two runs, the one whose two stages fit better together: the product of the ratios of
+    // stage 2's fit to the boundary structure and of stage 1's RMS to the ground surface. Stage
+    // 2's fit alone preferred, on switchback_dust seed 404's hairpin, a run sliding along the
+    // berms by 0.5 degrees a frame with its tilt leaning 0.2-0.3 degrees to make up for it.
+    auto better = [](const RegistrationResult& a, const RegistrationResult& b) {
+      return static_cast<double>(a.fit) * static_cast<double>(a.rms) <
+             static_cast<double>(b.fit) * static_cast<double>(b.rms);
+    };
+    // Stage 1 ran at the nav's pose. When stage 2 then moved it far (a large heading error), the
+    // ground points stage 1 matched lay off their cells by as much, and the tilt it found leans
+    // to make up for it (0.2-0.35 degrees on switchback_dust seed 404's hairpin at a 2.3-degree
+    // heading error, with 700-2,600 road points lost a frame): both stages again from the result,
+    // with the step prior of one frame, and the better of the two wins.
+    if (config_.warm_start && usable(rep.registration) && is_large(rep.registration)) {
+      const Eigen::Isometry3d c0 = rep.registration.correction;
+      Gathered gr;
+      RegistrationResult rf = run_from(c0, c0 * pivot - pivot, 1.0, gr);
+      if (usable(rf) && better(rf, rep.registration)) {
+        rf.refined = true;
+        rep.registration = rf;
+        gd = gr;
+      }
+    }
+    const double frames_since = std::max(1.0, static_cast<double>(age) / static_cast<double>(kFramePeriodUs));
+    if (config_.warm_start && recent && is_large(last) && within_limits(last)) {
+      Gathered gw;
+      RegistrationResult w = run_from(s.carried_correction(q.pose), s.corr_shift, frames_since, gw);
       const bool cold_ok = rep.registration.status == RegistrationStatus::kOk && rep.registration.stage1_ok;
-      // The total must be within the sanity limits too: a frame's own search is bounded by them.
-      const bool warm_ok = w.status == RegistrationStatus::kOk && w.stage1_ok && stage2_good(w) && within_limits(w);
-      if (warm_ok && (!cold_ok || !stage2_good(rep.registration) || w.fit < rep.registration.fit)) {
+      if (usable(w) && (!cold_ok || !stage2_good(rep.registration) || better(w, rep.registration))) {
         w.warm = true;
         rep.registration = w;
         gd = gw;

@@ -26,7 +26,8 @@ struct Scene {
   Eigen::Isometry3d true_vehicle;
 
   explicit Scene(double x0 = 20.0, double map_x1 = 200.0, double box_x = 55.0,
-                 double lidar_pitch_deg = 10.0) {
+                 double lidar_pitch_deg = 10.0, double grade = test::Road{}.grade) {
+    road.grade = grade;
     meta = test::build_map(road, store, -80, map_x1, -30, 29.9, 0.5F, 64);
     rig.vehicle_from_lidar.linear() = rotation_from_rpy_deg(0.0, lidar_pitch_deg, 0.0);
     rig.vehicle_from_lidar.translation() = Eigen::Vector3d(4.0, 0.0, 3.5);
@@ -861,6 +862,47 @@ TEST(Segmenter, AHeadingErrorGrowingPastOneFramesReachIsFollowedFromTheLastCorre
     EXPECT_LE(std::abs(applied), cfg.registration.max_yaw_deg + 1e-3) << "frame " << k << ", nav off by " << far[k];
     EXPECT_NEAR(r.registration.yaw_deg, applied, 0.01) << "frame " << k << ": the reported total is the applied one";
   }
+}
+
+// On a 10 % grade, a nav turned by 1.5 degrees about the vehicle moves the ground points stage 1
+// matches along the slope by as much as they lie to the side: a point 8 m out moves 0.21 m, 2 cm
+// up or down the grade, so stage 1 at the nav's pose finds a tilt (about 0.1 degrees) that is not
+// there, and stage 2 recovers the heading only in part (0.3 degrees are left). Run again from that
+// result, stage 1 sees the points where they belong: the tilt and most of the heading error go,
+// the labels keep more of the road, and the report says the second run won.
+TEST(Segmenter, AFarMovedRegistrationRunsAgainFromItsResultAndDropsTheTiltTheHeadingErrorLent) {
+  Scene sc(20.0, 200.0, 55.0, 10.0, 0.10);
+  Eigen::Isometry3d nav = sc.true_vehicle;
+  nav.linear() = rotation_from_rpy_deg(0, 0, 1.5) * nav.linear();
+  struct Out {
+    Eigen::Vector3d err_rpy;
+    bool refined;
+    double rtp;
+  };
+  auto run = [&](bool warm_start) {
+    SegmenterConfig cfg;
+    cfg.warm_start = warm_start;
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(cfg, sc.rig, &map);
+    const FrameReport r = seg.segment(sc.frame.view(), sc.nav(nav), sc.labels);
+    EXPECT_EQ(r.registration.status, RegistrationStatus::kOk) << r.registration.reason;
+    EXPECT_FALSE(r.registration.warm) << "a first frame has no last correction";
+    return Out{rpy_deg_from_rotation((sc.true_vehicle.inverse() * r.pose).linear()), r.registration.refined,
+               sc.score(true).rtp};
+  };
+  const Out once = run(false);
+  const Out again = run(true);
+  const double tilt_once = std::hypot(once.err_rpy.x(), once.err_rpy.y());
+  const double tilt_again = std::hypot(again.err_rpy.x(), again.err_rpy.y());
+  std::printf("tilt error %.3f -> %.3f deg, yaw error %.3f -> %.3f deg, in-road R_TP %.5f -> %.5f\n", tilt_once,
+              tilt_again, once.err_rpy.z(), again.err_rpy.z(), once.rtp, again.rtp);
+  EXPECT_FALSE(once.refined);
+  EXPECT_TRUE(again.refined);
+  EXPECT_GT(tilt_once, 0.1) << "the trap: stage 1 at the turned nav must lean";
+  EXPECT_LT(tilt_again, 0.5 * tilt_once);
+  EXPECT_GT(std::abs(once.err_rpy.z()), 0.2);
+  EXPECT_LT(std::abs(again.err_rpy.z()), 0.1);
+  EXPECT_GT(again.rtp, once.rtp);
 }
 
 // Stage 2 alone: lateral and heading errors of the nav are recovered from the berms.

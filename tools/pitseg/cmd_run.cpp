@@ -145,7 +145,7 @@ int run(const RunOptions& o) {
                    r.ground, r.nonground, r.unclassified, r.in_roi, r.uncovered, r.fallback_points,
                    r.extrapolated, r.cells_updated, r.completed, ms(r.times.total), ms(r.times.deskew), ms(r.times.roi),
                    ms(r.times.registration), ms(r.times.background), ms(r.times.fallback),
-                   g.carried ? "carried" : g.warm ? "last" : "nav", std::isfinite(g.fit) ? double{g.fit} : -1.0);
+                   g.carried ? "carried" : g.warm ? "last" : g.refined ? "refined" : "nav", std::isfinite(g.fit) ? double{g.fit} : -1.0);
     }
     polygon.clear();
     for (const auto& v : seg.roi_polygon()) polygon.push_back({v.x(), v.y()});
@@ -225,7 +225,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--no-registration", o->no_registration, "ablation: no registration");
   cmd->add_flag("--no-stage2", o->no_stage2, "registration stage 1 only");
   cmd->add_flag("--no-warm-start", o->no_warm_start,
-                "registration from the nav only, never also from the last good correction");
+                "registration from the nav only, once: never also from the last good correction or again from its result");
   cmd->add_flag("--no-deskew", o->no_deskew, "one pose per frame");
   cmd->add_flag("--no-fallback", o->no_fallback, "leave unmappable points unclassified (3)");
   cmd->add_flag("--frozen", o->frozen, "never update the map's Gaussians online");

@@ -75,6 +75,9 @@ struct RegistrationResult {
   /// and `correction` are the totals (that start and this frame's increment composed); the fit
   /// figures are the winning run's.
   bool warm = false;
+  /// The run from the nav moved far (SegmenterConfig::warm_start: 0.5 degrees or 0.25 m), and the
+  /// run again from its result fitted better and won: the figures are the totals.
+  bool refined = false;
   float tz = 0, roll_deg = 0, pitch_deg = 0;   ///< stage 1 (heading frame about the pivot)
   float tx = 0, ty = 0, yaw_deg = 0;           ///< stage 2 (map frame)
   std::uint32_t samples = 0, inliers = 0;      ///< stage 1

@@ -99,8 +99,12 @@ struct SegmenterConfig {
   /// within the sanity limits. The nav's error drifts slowly: a heading error too large for one
   /// frame's search from the nav (about 2-2.5 degrees) is followed as it grows, up to the limits,
   /// while the run from the nav keeps a scene that holds stage 2 poorly from walking the
-  /// correction away. On those frames only it costs a second registration and two more passes
-  /// over the points (about 0.5 ms on perturbed_nav's drive). false: only from the nav.
+  /// correction away. When the run from the nav itself moves 0.5 degrees or 0.25 m or more, it
+  /// runs again from its own result (stage 1 at the nav's pose matched ground points displaced
+  /// by the heading error, and leans to make up for it). Runs are compared by stage 2's fit times
+  /// stage 1's RMS. On those frames only it costs one or two more registrations and passes over
+  /// the points (registration's median about 1 ms more on perturbed_nav's and switchback_dust's
+  /// drives, its p99 4 -> 6-8 ms). false: only from the nav, once.
   bool warm_start = true;
   /// In a map-labelled frame, points on unmapped cells are labelled by the fallback when they are
   /// at least this fraction of the valid points; fewer are extrapolated from the map's edge (below)

@@ -530,9 +530,13 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     // stage 2's fit to the boundary structure and of stage 1's RMS to the ground surface. Stage
     // 2's fit alone preferred, on switchback_dust seed 404's hairpin, a run sliding along the
     // berms by 0.5 degrees a frame with its tilt leaning 0.2-0.3 degrees to make up for it.
+    // Floored, so that an exact zero (noise-free data) cannot make the other factor count for
+    // nothing: 1 mm is a tenth of the RMS of the runs compared on the scenarios.
     auto better = [](const RegistrationResult& a, const RegistrationResult& b) {
-      return static_cast<double>(a.fit) * static_cast<double>(a.rms) <
-             static_cast<double>(b.fit) * static_cast<double>(b.rms);
+      auto score = [](const RegistrationResult& r) {
+        return std::max(static_cast<double>(r.fit), 1e-9) * std::max(static_cast<double>(r.rms), 1e-3);
+      };
+      return score(a) < score(b);
     };
     // Stage 1 ran at the nav's pose. When stage 2 then moved it far (a large heading error), the
     // ground points stage 1 matched lay off their cells by as much, and the tilt it found leans
@@ -600,7 +604,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     }
     corr = rep.registration.correction;
     rep.pose = corr * q.pose;
-    // The points carry `applied` already (a warm run was tried).
+    // The points carry `applied` already (a warm run or a run again from the result was tried).
     const Eigen::Isometry3d rest = corr * applied.inverse();
     if (!rest.isApprox(Eigen::Isometry3d::Identity())) transform_points(s.mx, s.my, s.mz, n, rest);
   }

@@ -103,7 +103,7 @@ struct SegmenterConfig {
   /// runs again from its own result (stage 1 at the nav's pose matched ground points displaced
   /// by the heading error, and leans to make up for it). Runs are compared by stage 2's fit times
   /// stage 1's RMS. On those frames only it costs one or two more registrations and passes over
-  /// the points (registration's median about 1 ms more on perturbed_nav's and switchback_dust's
+  /// the points (registration's median 0.5-1 ms more on perturbed_nav's and switchback_dust's
   /// drives, its p99 4 -> 6-8 ms). false: only from the nav, once.
   bool warm_start = true;
   /// In a map-labelled frame, points on unmapped cells are labelled by the fallback when they are

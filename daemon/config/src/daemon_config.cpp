@@ -358,7 +358,7 @@ const std::vector<Field>& fields() {
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.use_registration; }));
     v.push_back(bool_field("core.segmenter.registration_stage2", "registration stage 2 ([tx, ty, yaw] on boundary structure)",
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.registration_stage2; }));
-    v.push_back(bool_field("core.segmenter.registration_warm_start", "registration also runs from the last good correction when it is 0.5 deg / 0.25 m or more; the better stage-2 fit wins",
+    v.push_back(bool_field("core.segmenter.registration_warm_start", "registration also runs from the last good correction when it is 0.5 deg / 0.25 m or more, and again from its own result when it moves that far; the lower stage-2 fit x stage-1 RMS wins",
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.registration_warm_start; }));
     v.push_back(bool_field("core.segmenter.use_fallback", "map-free fallback where the map cannot be used (else: unclassified)",
                            [](DaemonConfig& c) -> bool& { return c.core.segmenter.use_fallback; }));

@@ -3,15 +3,17 @@
 # -> pitseg map score against the simulator's truth. Guards the map's quality, not a tuned figure:
 # cells right >= 99 % (also with the cells left undecided counted as wrong), boundary points
 # within 1 m of >= 85 % of the true road edge (75 % before the builder closed gaps in its
-# boundary lines; 89 % after), boundary error median <= 0.3 m. Then `map build --score-truth`:
-# the same tiles byte for byte, and map points and cells right >= 99 % by the survey points' truth.
+# boundary lines; 89 % after), boundary error median <= 0.3 m. The map is built with --score-truth:
+# map points and cells right >= 99 % by the survey points' truth, every frame's truth found. (That
+# --score-truth leaves the tiles byte for byte as they are is the unit test's:
+# MapBuilder.TheTruthScoreJudgesEachPointAndCellByTheSurveyPointsInIt.)
 #   tests/integration/map_quality.sh <pitseg> <source dir> <scratch dir>
 set -euo pipefail
 pitseg=$1
 src=$2
 out=$3
 . "$(dirname "$0")/short_survey.sh"
-short_survey "$pitseg" "$src" "$out"
+short_survey "$pitseg" "$src" "$out" --score-truth
 score=$("$pitseg" map score "$out/map" --truth "$out/survey/truth")
 echo "$score"
 cells=$(echo "$score" | sed -n 's/^  cells right \([0-9.]*\) %.*/\1/p')
@@ -28,10 +30,9 @@ awk -v c="$cells" -v u="$strict" -v m="$median" -v e="$covered" 'BEGIN {
   exit bad }'
 echo "PASS: cells right $cells % ($strict % with the undecided counted as wrong), edge covered $covered %, boundary median $median m"
 
-built=$("$pitseg" map build --survey "$out/survey" --out "$out/map_truth" --score-truth)
-line=$(echo "$built" | grep "against the survey points' truth") || { echo "FAIL: --score-truth printed no score"; echo "$built"; exit 1; }
+line=$(grep "against the survey points' truth" "$out/map_build.txt") ||
+  { echo "FAIL: --score-truth printed no score"; cat "$out/map_build.txt"; exit 1; }
 echo "$line"
-diff -r "$out/map/tiles" "$out/map_truth/tiles" > /dev/null || { echo "FAIL: --score-truth changed the tiles"; exit 1; }
 frames=$(echo "$line" | sed -n 's/.*(truth for \([0-9]*\) of \([0-9]*\) frames).*/\1 \2/p')
 [ -n "$frames" ] && [ "$(echo "$frames" | cut -d' ' -f1)" = "$(echo "$frames" | cut -d' ' -f2)" ] ||
   { echo "FAIL: not every survey frame found its truth ($frames)"; exit 1; }
@@ -43,4 +44,4 @@ awk -v p="$points" -v c="$tcells" 'BEGIN {
   if (p < 99.0) { print "FAIL: map points right " p " % < 99 %"; bad = 1 }
   if (c < 99.0) { print "FAIL: cells right by the survey points truth " c " % < 99 %"; bad = 1 }
   exit bad }'
-echo "PASS: by the survey points' truth, map points right $points %, cells right $tcells %, tiles unchanged"
+echo "PASS: by the survey points' truth, map points right $points %, cells right $tcells %"

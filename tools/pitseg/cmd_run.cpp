@@ -112,7 +112,7 @@ int run(const RunOptions& o) {
   std::vector<Vertex2> polygon;
   std::map<std::string, std::size_t> fallback_reasons, failure_notes, stage2_notes;
   std::vector<double> t_total, t_deskew, t_roi, t_reg, t_bg, t_fb;
-  std::size_t frames = 0, registered = 0, stage2 = 0, warm = 0;
+  std::size_t frames = 0, registered = 0, stage2 = 0, warm = 0, refined = 0;
   const auto bytes = std::filesystem::file_size(rec.lidar);
   ProgressBar bar("run", bytes, !o.quiet);
   const auto t0 = std::chrono::steady_clock::now();
@@ -155,6 +155,7 @@ int run(const RunOptions& o) {
     if (r.fallback == core::FallbackReason::kRegistrationFailed) ++failure_notes[r.registration.reason];
     if (r.registration.stage1_ok) ++registered;
     if (r.registration.warm) ++warm;
+    if (!r.registration.warm && r.registration.refined) ++refined;
     if (r.registration.stage2_ok) {
       ++stage2;
     } else if (r.registration.stage1_ok) {
@@ -177,9 +178,10 @@ int run(const RunOptions& o) {
   std::printf("  frames %zu (%.1f frames/s including decode and writing)%s\n", frames,
               static_cast<double>(frames) / std::max(wall, 1e-9), sum.note.empty() ? "" : "");
   if (!sum.note.empty()) std::printf("  note: %s\n", sum.note.c_str());
-  std::printf("  map-labelled %zu, registration ok %zu, stage 2 applied %zu, won from the last correction %zu\n",
+  std::printf("  map-labelled %zu, registration ok %zu, stage 2 applied %zu, won from the last correction %zu, "
+              "by the run again from its own result %zu\n",
               frames - [&] { std::size_t n = 0; for (auto& [k, v] : fallback_reasons) n += v; return n; }(),
-              registered, stage2, warm);
+              registered, stage2, warm, refined);
   for (const auto& [k, v] : fallback_reasons) std::printf("  fallback: %-22s %zu frames\n", k.c_str(), v);
   for (const auto& [k, v] : failure_notes) std::printf("    registration failed, %s: %zu frames\n", k.c_str(), v);
   for (const auto& [k, v] : stage2_notes) std::printf("  %s: %zu frames\n", k.c_str(), v);

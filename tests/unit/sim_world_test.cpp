@@ -374,6 +374,63 @@ TEST(SimWorld, ACliffAtTheRoadEdgeIsNonGroundOnItsWholeFace) {
   EXPECT_LT(cast(1.95, 5.0, 0.0, -1.0).nz, 0.5) << "the step's surface is steeper than 60°";
 }
 
+// A berm's material meets the ground at both its toes: the road's shoulder in front, the floor
+// behind it (a setback before a wall or a drop). Within toe_band_m of either toe a point is
+// neither clearly ground nor clearly berm, and the truth ignores it; before, only the front toe
+// was ignored, and behind the berm the map's cells were judged on points 2 cm up its back.
+TEST(SimWorld, ABermIsIgnoredWithinTheToeBandAtBothItsToes) {
+  const Scenario sc = load_scenario(test::scenario_path("narrow_curves"));
+  const RoadNetwork net(sc.roads, hash_seed(sc.seed, 0x5011D));
+  const TerrainModel tm(sc, net, hash_seed(sc.seed, 0x5011D));
+  const Road& road = net.roads().front();
+  const double band = sc.world.toe_band_m;
+  int sections = 0;
+  for (const double s : {60.0, 140.0, 220.0}) {
+    Bounds b{1e9, 1e9, -1e9, -1e9};
+    for (const double d : {-20.0, 20.0}) {
+      double x = 0, y = 0;
+      road.to_world(s, d, x, y);
+      b = {std::min(b.xmin, x - 3), std::min(b.ymin, y - 3), std::max(b.xmax, x + 3), std::max(b.ymax, y + 3)};
+    }
+    const auto hf = tm.build(b, sc.world.cell_m, 2);
+    for (const int side : {1, -1}) {
+      std::vector<double> a;
+      std::vector<Semantic> sem;
+      std::vector<std::uint8_t> cls;
+      for (double d = 0.0; d < 15.0; d += kStep) {
+        double x = 0, y = 0;
+        road.to_world(s, side * d, x, y);
+        a.push_back(d);
+        sem.push_back(hf->semantic_at(x, y));
+        cls.push_back(hf->flags_at(x, y) & kFlagClassMask);
+      }
+      std::size_t i0 = 0;
+      while (i0 < sem.size() && sem[i0] != Semantic::kBerm) ++i0;
+      std::size_t i1 = i0;
+      while (i1 < sem.size() && sem[i1] == Semantic::kBerm) ++i1;
+      ASSERT_LT(i1, sem.size()) << "station " << s << " side " << side << ": no berm with ground behind it";
+      ASSERT_GT(i1 - i0, 20U);
+      const double front = a[i0], back = a[i1 - 1];
+      SCOPED_TRACE(testing::Message() << "station " << s << " side " << side << ", berm " << front << " .. "
+                                      << back << " m from the centre line");
+      EXPECT_EQ(sem[i1], Semantic::kBenchFloor) << "the floor behind the berm";
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        // A node's flags hold within half a node of the sample; keep a node clear of each band's ends.
+        const double to_front = std::abs(a[i] - front), to_back = std::abs(a[i] - back);
+        if (std::min(to_front, to_back) < band - sc.world.cell_m) {
+          EXPECT_EQ(cls[i], 3) << "at " << a[i] << " m, a toe";
+        } else if (to_front > band + sc.world.cell_m && to_back > band + sc.world.cell_m && a[i] > front && a[i] < back) {
+          EXPECT_EQ(cls[i], 2) << "at " << a[i] << " m, the berm";
+        } else if (a[i] > back + band + sc.world.cell_m && a[i] < back + 0.5) {
+          EXPECT_EQ(cls[i], 1) << "at " << a[i] << " m, the floor behind the berm";
+        }
+      }
+      ++sections;
+    }
+  }
+  EXPECT_EQ(sections, 6);
+}
+
 TEST(SimWorld, TerrainBuildIsThreadCountIndependent) {
   const Scenario sc = load_scenario(test::scenario_path("narrow_curves"));
   const RoadNetwork net(sc.roads, 9);

@@ -215,7 +215,8 @@ double TerrainModel::side_profile(const Road& road, int side, double s, double e
     if (e < b3) {
       const double f = std::clamp(std::min((e - e_toe) / run, (b3 - e) / run), 0.0, 1.0);
       sem = Semantic::kBerm;
-      toe = e < e_toe + band;
+      // Both toes: behind the berm its material meets the floor as it does the road in front.
+      toe = e < e_toe + band || e > b3 - band;
       // Dumped material: rocky surface, more on the crest than at the toe.
       const double rock = 0.06 * noise.rock(seed_, x, y);
       return -0.01 * e_toe + hb * f + rock * f;
@@ -224,8 +225,10 @@ double TerrainModel::side_profile(const Road& road, int side, double s, double e
   }
   const double floor_noise = 0.05 * noise.floor(seed_, x, y);
   const double e_face = e_after + sp.setback_m;
+  const bool back_toe = berm && e < e_after + band;  // the floor at the berm's back toe
   if (sp.beyond == Beyond::kFlat) {
     sem = Semantic::kBenchFloor;
+    toe = back_toe;
     return floor_noise;
   }
   const double sign = sp.beyond == Beyond::kWall ? 1.0 : -1.0;
@@ -236,6 +239,7 @@ double TerrainModel::side_profile(const Road& road, int side, double s, double e
     const double total = sign * (*sp.level_m - (z_edge - 0.01 * e_toe));
     if (total < 0.3) {
       sem = Semantic::kBenchFloor;
+      toe = back_toe;
       return floor_noise;
     }
     benches = static_cast<int>(std::ceil(total / sp.face_height_m));
@@ -245,7 +249,7 @@ double TerrainModel::side_profile(const Road& road, int side, double s, double e
   const double u = e + jitter - e_face;
   if (u < 0.0) {
     sem = Semantic::kBenchFloor;
-    if (sign > 0.0 && u > -band) toe = true;
+    if ((sign > 0.0 && u > -band) || back_toe) toe = true;
     return floor_noise;
   }
   const double run = face_h * road.face_cot(side);

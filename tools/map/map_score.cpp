@@ -167,21 +167,23 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
   // Coverage of the true edges the survey saw: true samples inside the mapped area (a known
   // cell within 2 m) with a map boundary point within 1 m.
   std::size_t seen = 0, covered = 0;
+  std::vector<double> to_map;  // per seen sample: the nearest map boundary point
   for (const Polyline& p : edges) {
     for (const auto& [x, y] : p.pts) {
-      bool mapped = false;
-      for (const auto& b : boundary) {
-        const double d = std::hypot(b.first - x, b.second - y);
-        if (d < 6.0) mapped = true;
-        if (d < 1.0) {
-          ++covered;
-          break;
-        }
-      }
-      if (mapped) ++seen;
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& b : boundary) nearest = std::min(nearest, std::hypot(b.first - x, b.second - y));
+      if (!(nearest < 6.0)) continue;
+      ++seen;
+      covered += nearest < 1.0 ? 1 : 0;
+      to_map.push_back(nearest);
     }
   }
   s.edge_covered = seen == 0 ? 0.0 : static_cast<double>(covered) / static_cast<double>(seen);
+  if (!to_map.empty()) {
+    std::sort(to_map.begin(), to_map.end());
+    s.edge_median = to_map[to_map.size() / 2];
+    s.edge_p95 = to_map[std::min(to_map.size() - 1, to_map.size() * 95 / 100)];
+  }
   if (rows.is_open() && !rows.flush()) throw std::runtime_error(csv + ": write failed");
   if (!png.empty() && !marks.empty()) {
     double x0 = marks[0].x, x1 = x0, y0 = marks[0].y, y1 = y0;

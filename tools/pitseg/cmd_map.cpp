@@ -291,6 +291,8 @@ void add_map_command(CLI::App& app) {
     std::printf("  boundary error median %.3f m, p95 %.3f m over %zu points near a true road edge (%zu others:"
                 " walls, drops); true edge covered %.1f %%\n",
                 s.boundary_median, s.boundary_p95, s.boundary_points, s.boundary_far, 100.0 * s.edge_covered);
+    std::printf("  from the true edge (where the survey saw it) to the nearest boundary point: median %.3f m, p95 %.3f m\n",
+                s.edge_median, s.edge_p95);
   });
 
   auto vf = std::make_shared<std::string>();

@@ -414,14 +414,18 @@ TEST(SimWorld, ABermIsIgnoredWithinTheToeBandAtBothItsToes) {
       SCOPED_TRACE(testing::Message() << "station " << s << " side " << side << ", berm " << front << " .. "
                                       << back << " m from the centre line");
       EXPECT_EQ(sem[i1], Semantic::kBenchFloor) << "the floor behind the berm";
+      // The toes are found from the nearest nodes' semantics, one sample step apart, and a
+      // sample's flags are its nearest node's: each is off by up to half a node's diagonal. The
+      // checks keep that far clear of each band's ends.
+      const double margin = sc.world.cell_m * std::sqrt(2.0) + kStep;
       for (std::size_t i = 0; i < a.size(); ++i) {
-        // A node's flags hold within half a node of the sample; keep a node clear of each band's ends.
         const double to_front = std::abs(a[i] - front), to_back = std::abs(a[i] - back);
-        if (std::min(to_front, to_back) < band - sc.world.cell_m) {
+        if (std::min(to_front, to_back) < band - margin) {
           EXPECT_EQ(cls[i], 3) << "at " << a[i] << " m, a toe";
-        } else if (to_front > band + sc.world.cell_m && to_back > band + sc.world.cell_m && a[i] > front && a[i] < back) {
+        } else if (to_front > band + margin && to_back > band + margin && a[i] > front && a[i] < back) {
           EXPECT_EQ(cls[i], 2) << "at " << a[i] << " m, the berm";
-        } else if (a[i] > back + band + sc.world.cell_m && a[i] < back + 0.5) {
+        } else if (a[i] > back + band + margin && a[i] < back + band + margin + 0.1) {
+          // (Farther out, the drop side's 0.8 m setback ends in a crest, non-ground by its slope.)
           EXPECT_EQ(cls[i], 1) << "at " << a[i] << " m, the floor behind the berm";
         }
       }

@@ -164,8 +164,9 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
     s.boundary_median = errors[errors.size() / 2];
     s.boundary_p95 = errors[std::min(errors.size() - 1, errors.size() * 95 / 100)];
   }
-  // Coverage of the true edges the survey saw: true samples inside the mapped area (a known
-  // cell within 2 m) with a map boundary point within 1 m.
+  // Coverage of the true edges the survey saw: of the true samples with a map boundary point
+  // within 6 m (a sample farther from every one counts as unseen, a gap longer than about 12 m
+  // too), those with one within 1 m; and each seen sample's distance to the nearest.
   std::size_t seen = 0, covered = 0;
   std::vector<double> to_map;  // per seen sample: the nearest map boundary point
   for (const Polyline& p : edges) {

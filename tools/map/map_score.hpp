@@ -23,10 +23,12 @@ struct MapScore {
   std::size_t boundary_points = 0;    ///< map boundary points within `near` of a true road edge
   std::size_t boundary_far = 0;       ///< map boundary points farther (walls, drops, bench edges)
   double boundary_median = 0.0, boundary_p95 = 0.0;  ///< metres
-  double edge_covered = 0.0;          ///< share of true edge samples with a map boundary point within 1 m
-  /// The other way round: from each true edge sample the survey saw to the nearest map boundary
-  /// point (metres). Boundary points off the road's edge (a second line behind a berm) do not
-  /// count here, only gaps and offsets of the line at the edge.
+  /// Share of the true edge samples seen (a map boundary point within 6 m) with one within 1 m.
+  double edge_covered = 0.0;
+  /// The other way round: from each seen true edge sample to the nearest map boundary point
+  /// (metres). Gaps in the line at the road's edge count here, up to the 6 m that makes a sample
+  /// seen (a longer gap's middle is unseen, as for edge_covered); a second line behind a berm
+  /// counts only where it is the nearest.
   double edge_median = 0.0, edge_p95 = 0.0;
   [[nodiscard]] double accuracy() const noexcept {
     return cells_scored == 0 ? 0.0 : static_cast<double>(cells_right) / static_cast<double>(cells_scored);

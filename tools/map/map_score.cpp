@@ -64,6 +64,14 @@ double distance_to(const std::vector<Polyline>& edges, double x, double y) {
   return best;
 }
 
+// Median and p95 of v (sorted here); left as they are when v is empty.
+void median_p95(std::vector<double>& v, double& median, double& p95) {
+  if (v.empty()) return;
+  std::sort(v.begin(), v.end());
+  median = v[v.size() / 2];
+  p95 = v[std::min(v.size() - 1, v.size() * 95 / 100)];
+}
+
 }  // namespace
 
 MapScore score_map(const std::string& folder, const config::MapFolderInfo& info, const std::string& truth_dir,
@@ -159,11 +167,7 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
     }
   }
   s.boundary_points = errors.size();
-  if (!errors.empty()) {
-    std::sort(errors.begin(), errors.end());
-    s.boundary_median = errors[errors.size() / 2];
-    s.boundary_p95 = errors[std::min(errors.size() - 1, errors.size() * 95 / 100)];
-  }
+  median_p95(errors, s.boundary_median, s.boundary_p95);
   // Coverage of the true edges the survey saw: of the true samples with a map boundary point
   // within 6 m (a sample farther from every one counts as unseen, a gap longer than about 12 m
   // too), those with one within 1 m; and each seen sample's distance to the nearest.
@@ -180,11 +184,7 @@ MapScore score_map(const std::string& folder, const config::MapFolderInfo& info,
     }
   }
   s.edge_covered = seen == 0 ? 0.0 : static_cast<double>(covered) / static_cast<double>(seen);
-  if (!to_map.empty()) {
-    std::sort(to_map.begin(), to_map.end());
-    s.edge_median = to_map[to_map.size() / 2];
-    s.edge_p95 = to_map[std::min(to_map.size() - 1, to_map.size() * 95 / 100)];
-  }
+  median_p95(to_map, s.edge_median, s.edge_p95);
   if (rows.is_open() && !rows.flush()) throw std::runtime_error(csv + ": write failed");
   if (!png.empty() && !marks.empty()) {
     double x0 = marks[0].x, x1 = x0, y0 = marks[0].y, y1 = y0;

@@ -95,7 +95,8 @@ struct SegmenterConfig {
   /// When the last good correction (at most carry_correction_us old, so 0 there turns this off
   /// too; its totals within registration's sanity limits) turns by 0.5 degrees or shifts by
   /// 0.25 m horizontally or more, registration also runs from it, rebuilt about this frame's pose,
-  /// and the better run wins (compared as below), if its total is within the sanity limits. The nav's error drifts slowly: a heading error too large for one
+  /// and the better run wins (compared as below), if its total is within the sanity limits. The
+  /// nav's error drifts slowly: a heading error too large for one
   /// frame's search from the nav (about 2-2.5 degrees) is followed as it grows, up to the limits,
   /// while the run from the nav keeps a scene that holds stage 2 poorly from walking the
   /// correction away. When the run from the nav itself moves 0.5 degrees or 0.25 m or more, it

@@ -75,6 +75,7 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
   pairs_.reserve(config.top_cells * 9 + 8);
   pair_q_.resize(pairs_.capacity());  // pairs_ never grows past its capacity
   boundary_keys_.reserve(config.max_boundary_cells);
+  selected_.reserve(256 * 9);  // at most top_cells (<= 256) cells and their 3x3 neighbours
   coarse_.resize(256 * 256);
 }
 
@@ -367,11 +368,16 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     return cx >= 0 && cy >= 0 && cx < cw && cy < ch && coarse_[static_cast<std::size_t>(cy * cw + cx)] != 0;
   };
   const Eigen::Isometry3d t1 = r.correction;
+  // The first pass (collect) bins the strided scan into every cell, fresh from find_or_add; the
+  // later ones re-bin the candidates at the new estimate, and only the selected cells' statistics
+  // are read after them: only those are cleared and filled.
   auto accumulate = [&](const Eigen::Isometry3d& t, bool collect) {
-    for (std::size_t s = 0; s < ncells_; ++s) {
-      CellStats& c = cells_[s];
-      c.n = 0;
-      c.sx = c.sy = c.sz = c.sxx = c.sxy = c.sxz = c.syy = c.syz = c.szz = 0.0;
+    if (!collect) {
+      for (std::uint32_t s : selected_) {
+        CellStats& c = cells_[s];
+        c.n = 0;
+        c.sx = c.sy = c.sz = c.sxx = c.sxy = c.sxz = c.syy = c.syz = c.szz = 0.0;
+      }
     }
     const Eigen::Matrix3d rot = t.linear();
     const double o0 = t.translation().x(), o1 = t.translation().y(), o2 = t.translation().z();
@@ -382,7 +388,7 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
                               rot(1, 0) * px + rot(1, 1) * py + rot(1, 2) * pz + o1,
                               rot(2, 0) * px + rot(2, 1) * py + rot(2, 2) * pz + o2);
       CellStats* c = find(pack(gidx(q.x()), gidx(q.y())));
-      if (c == nullptr) return false;
+      if (c == nullptr || (!collect && !c->selected)) return false;
       ++c->n;
       c->sx += q.x();
       c->sy += q.y();
@@ -446,16 +452,21 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       if (var > top[worst].var) top[worst] = {var, key};
     }
   }
+  selected_.clear();
   for (std::size_t k = 0; k < nscored; ++k) {
     const auto gx = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint64_t>(top[k].key) >> 32));
     const auto gy = static_cast<std::int64_t>(static_cast<std::int32_t>(top[k].key & 0xFFFFFFFF));
     for (std::int64_t dy = -1; dy <= 1; ++dy) {
       for (std::int64_t dx = -1; dx <= 1; ++dx) {
         CellStats* c = find(pack(gx + dx, gy + dy));
-        if (c != nullptr) c->selected = true;
+        if (c == nullptr || c->selected) continue;
+        c->selected = true;
+        selected_.push_back(static_cast<std::uint32_t>(c - cells_.data()));
       }
     }
   }
+  // In the cells' order, as a pass over all of them would meet them (the pairs' sums keep their order).
+  std::sort(selected_.begin(), selected_.end());
 
   const double sxy2 = 1.0 / (static_cast<double>(config_.prior_sigma_xy) *
                              static_cast<double>(config_.prior_sigma_xy));
@@ -473,9 +484,9 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   auto build_pairs = [&]() {
     pairs_.clear();
     const PriorMap::Lookup map_at = map.lookup();
-    for (std::size_t s = 0; s < ncells_; ++s) {
+    for (std::uint32_t s : selected_) {
       const CellStats& c = cells_[s];
-      if (!c.selected || c.n < config_.min_cell_points) continue;
+      if (c.n < config_.min_cell_points) continue;
       const auto gx = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint64_t>(c.key) >> 32));
       const auto gy = static_cast<std::int64_t>(static_cast<std::int32_t>(c.key & 0xFFFFFFFF));
       const CellRef m = map_at.cell_at_index(gx, gy);

@@ -148,6 +148,7 @@ class Registration {
   std::vector<CellStats> cells_;    // capacity fixed in the constructor
   std::size_t ncells_ = 0;
   std::vector<std::uint32_t> candidates_;
+  std::vector<std::uint32_t> selected_;  // indices into cells_ of the cells stage 2 pairs, ascending
   struct Pair {
     Eigen::Vector3d mu_s, mu_g;
     Eigen::Matrix3d c_s, c_g;

@@ -71,7 +71,9 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
   ly_.resize(config.max_points + 8);
   grid_.assign(static_cast<std::size_t>(kGridSide * kGridSide), -1);
   cells_.resize(kMaxCells);
-  candidates_.reserve(config.max_candidates);
+  cand_x_.resize(config.max_candidates);
+  cand_y_.resize(config.max_candidates);
+  cand_z_.resize(config.max_candidates);
   pairs_.reserve(config.top_cells * 9 + 8);
   pair_q_.resize(pairs_.capacity());  // pairs_ never grows past its capacity
   boundary_keys_.reserve(config.max_boundary_cells);
@@ -381,9 +383,8 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
     }
     const Eigen::Matrix3d rot = t.linear();
     const double o0 = t.translation().x(), o1 = t.translation().y(), o2 = t.translation().z();
-    auto add = [&](std::uint32_t i) {
-      const auto px = static_cast<double>(pts.x[i]), py = static_cast<double>(pts.y[i]),
-                 pz = static_cast<double>(pts.z[i]);
+    auto add = [&](float fx, float fy, float fz) {
+      const auto px = static_cast<double>(fx), py = static_cast<double>(fy), pz = static_cast<double>(fz);
       const Eigen::Vector3d q(rot(0, 0) * px + rot(0, 1) * py + rot(0, 2) * pz + o0,
                               rot(1, 0) * px + rot(1, 1) * py + rot(1, 2) * pz + o1,
                               rot(2, 0) * px + rot(2, 1) * py + rot(2, 2) * pz + o2);
@@ -402,18 +403,25 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
       return true;
     };
     if (collect) {
-      candidates_.clear();
+      ncand_ = 0;
       // Points far from every boundary cell cannot land in one: skip them cheaply by their
       // distance to the nearest boundary point's cell box before hashing.
       // A strided subset is plenty for cell statistics (tens of points per cell).
       const std::size_t stride = std::max<std::size_t>(1, all_valid.size() / config_.max_scan_points);
       for (std::size_t k = 0; k < all_valid.size(); k += stride) {
         const std::uint32_t i = all_valid[k];
-        if (!near_boundary(pts.x[i], pts.y[i])) continue;
-        if (add(i) && candidates_.size() < config_.max_candidates) candidates_.push_back(i);
+        const float x = pts.x[i], y = pts.y[i], z = pts.z[i];
+        if (!near_boundary(x, y)) continue;
+        if (add(x, y, z) && ncand_ < config_.max_candidates) {
+          // A copy of its coordinates, side by side: the later rounds stream through them.
+          cand_x_[ncand_] = x;
+          cand_y_[ncand_] = y;
+          cand_z_[ncand_] = z;
+          ++ncand_;
+        }
       }
     } else {
-      for (std::uint32_t i : candidates_) (void)add(i);
+      for (std::size_t k = 0; k < ncand_; ++k) (void)add(cand_x_[k], cand_y_[k], cand_z_[k]);
     }
   };
   accumulate(t1, true);

@@ -147,7 +147,9 @@ class Registration {
   std::int64_t gx0_ = 0, gy0_ = 0;  // global cell index of grid_ (0, 0)
   std::vector<CellStats> cells_;    // capacity fixed in the constructor
   std::size_t ncells_ = 0;
-  std::vector<std::uint32_t> candidates_;
+  // Stage 2's live points (of the strided scan) that landed in a cell, their coordinates.
+  std::vector<float> cand_x_, cand_y_, cand_z_;
+  std::size_t ncand_ = 0;
   std::vector<std::uint32_t> selected_;  // indices into cells_ of the cells stage 2 pairs, ascending
   struct Pair {
     Eigen::Vector3d mu_s, mu_g;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -76,6 +77,7 @@ std::unique_ptr<MapBuilder> build(const Pts& pts, const Eigen::Vector3d& sensor,
 struct CellInfo {
   core::CellClass cls = core::CellClass::kUnknown;
   std::uint8_t flags = 0;
+  float ground_z = std::numeric_limits<float>::quiet_NaN();  ///< NaN: no ground model
 };
 CellInfo cell(const std::unique_ptr<MapBuilder>& built, double x, double y) {
   const MapBuilder& b = *built;
@@ -88,7 +90,7 @@ CellInfo cell(const std::unique_ptr<MapBuilder>& built, double x, double y) {
   for (const core::MapTile& t : b.tiles()) {
     if (t.key.tx != tx || t.key.ty != ty) continue;
     const auto i = static_cast<std::size_t>((gy - ty * n) * n + (gx - tx * n));
-    return {static_cast<core::CellClass>(t.cell_class[i]), t.flags[i]};
+    return {static_cast<core::CellClass>(t.cell_class[i]), t.flags[i], t.ground_z[i]};
   }
   return {};
 }
@@ -343,6 +345,40 @@ TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
   }
   for (const double y : {17.25, 22.25, 27.25}) {
     EXPECT_EQ(cell(b, 25.25, y).cls, core::CellClass::kGround) << "the setback, y = " << y;
+  }
+}
+
+// A 1.2 m berm (38° faces, a 1 m crest) between the road and a setback at a wall's foot; over
+// 4 m of its length it sinks to 0.3 m (a low spot), its crest rising from there over 4 m either
+// way. In the low spot the crest is a step above the floors, and the ground's region grows onto
+// it and up the crest: the 3x3 plane through a crest is level across it (both faces fall alike).
+// The crest joined the ground, at its own height, and so did the faces' upper cells (narrow_curves
+// seed 404: 51 berm cells, 0.3 m crests with rough faces). A crest falls by more than a step on
+// two opposite sides: never flat. Its cells keep a ground model only as the floors' surface
+// interpolated under the berm (mixed).
+TEST(MapBuilder, ACrestIsNotGroundWhereTheFloorBehindALowBermReachesIt) {
+  Pts pts;
+  const float tan38 = std::tan(38.0F * 3.14159265F / 180.0F);
+  surface(pts, 10.0F, 30.0F, -20.0F, 20.0F, 0.1F, [tan38](float x, float y) {
+    const float h = 0.3F + 0.9F * std::clamp((std::abs(y) - 2.0F) / 4.0F, 0.0F, 1.0F);  // the berm's height
+    const float run = h / tan38;                       // each face's width
+    const float crest0 = 20.0F + run, crest1 = crest0 + 1.0F, back = crest1 + run;
+    if (x < 20.0F) return 0.0F;                          // road
+    if (x < crest0) return (x - 20.0F) * tan38;          // front face
+    if (x < crest1) return h;                            // crest
+    if (x < back) return h - (x - crest1) * tan38;       // back face
+    if (x < 26.5F) return 0.0F;                          // the setback's floor
+    return std::min(4.0F, 2.0F * (x - 26.5F));           // the wall, 63°
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double y : {-15.25, -8.25, 8.25, 15.25}) {
+    EXPECT_EQ(cell(b, 15.25, y).cls, core::CellClass::kGround) << "road, y = " << y;
+    EXPECT_EQ(cell(b, 25.25, y).cls, core::CellClass::kGround) << "the setback, y = " << y;
+    for (double x = 20.75; x < 23.9; x += 0.5) {  // the berm's cells above its toes' rows
+      const CellInfo c = cell(b, x, y);
+      EXPECT_NE(c.cls, core::CellClass::kGround) << "the berm at x = " << x << ", y = " << y;
+      EXPECT_FALSE(c.ground_z > 0.3F) << "the berm's ground at x = " << x << ", y = " << y << ": " << c.ground_z;
+    }
   }
 }
 

@@ -19,6 +19,10 @@ namespace {
 constexpr std::uint8_t kGround = 1;
 constexpr std::uint8_t kNonGround = 2;
 
+// A crest's faces are looked for this many cells either side (1.5 m at 0.5 m cells: a berm of
+// a metre or more at 33-40 degrees falls by a step within it).
+constexpr int kRidgeCells = 3;
+
 std::int64_t floor_div(double v, double step) { return static_cast<std::int64_t>(std::floor(v / step)); }
 
 std::uint64_t voxel_key(std::int64_t x, std::int64_t y, std::int64_t z) {
@@ -65,6 +69,7 @@ struct Cell {
   bool flat = false;
   bool slope_measured = false;  // the 3x3 plane had enough cells (else the slope is taken as 0)
   bool level_top = false;  // the cell's own points lie on a gentle plane (a ledge too narrow for the 3x3)
+  bool ridge = false;      // a crest: its lowest surface falls away on two opposite sides (never flat)
   bool ground_slope = false;  // gxs, gys are a ground slope: the 3x3 plane was flat, or fill_holes() interpolated it
   bool ledge = false;      // ground of a ledge (ledges()): no road edge, no way onto it from the road
   bool trajectory = false;
@@ -345,7 +350,30 @@ void MapBuilder::Impl::slopes() {
         }
       }
     }
-    cl.flat = cl.slope_deg < config.max_ground_slope_deg && steps_ok;
+    // A crest: the lowest surface falls away by more than a step on two opposite sides within
+    // kRidgeCells (a berm's front and back faces). Its 3x3 plane spans the ridge and is level
+    // across it, so it passed as flat: where the berm sinks low enough for the ground's region to
+    // reach its crest, the region grew along the crest, the crest became ground at its own height
+    // and the faces beside it were filled in (narrow_curves seed 404, switchback_dust seed 303).
+    // Never flat. A road's crown falls by centimetres; a bench's crest row falls on one side only.
+    bool ridge = false;
+    static constexpr int kAxes[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    for (const auto& ax : kAxes) {
+      bool fall[2] = {false, false};
+      for (int side = 0; side < 2; ++side) {
+        const int sx = side == 0 ? ax[0] : -ax[0], sy = side == 0 ? ax[1] : -ax[1];
+        for (int k = 1; k <= kRidgeCells && !fall[side]; ++k) {
+          const Cell* nb = cell_at(cl.gx + sx * k, cl.gy + sy * k);
+          fall[side] = nb != nullptr && nb->zlow < cl.zlow - config.max_step;
+        }
+      }
+      if (fall[0] && fall[1]) {
+        ridge = true;
+        break;
+      }
+    }
+    cl.ridge = ridge;
+    cl.flat = cl.slope_deg < config.max_ground_slope_deg && steps_ok && !ridge;
     cl.ground_slope = cl.flat;
     // The cell's own points: a plane through them all, gentle, and no taller than a step.
     if (cl.pts.size() >= 4 && cl.zhigh - cl.zlow < config.max_step) {
@@ -401,7 +429,8 @@ void MapBuilder::Impl::regions() {
         for (int dx = -2; dx <= 2; ++dx) {
           const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
           if (nb == nullptr || nb->region == id) continue;
-          rises = rises || nb->zlow > cl.zlow + config.max_step;
+          // (A crest beside is the top of what the region lies on, not terrain rising over it.)
+          rises = rises || (!nb->ridge && nb->zlow > cl.zlow + config.max_step);
           falls = falls || nb->zlow < cl.zlow - config.max_step;
         }
       }

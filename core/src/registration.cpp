@@ -26,6 +26,7 @@ constexpr double kMinLossScale2 = 9.0;
 constexpr double kLossScalePerMedian = 4.0;
 constexpr std::int64_t kGridSide = 512;       // stage-2 cell grid: ±128 m at 0.5 m cells
 constexpr std::size_t kMaxCells = 1U << 15;    // stage-2 cells in use at most
+constexpr std::size_t kMaxTopCells = 256;      // stage 2 ranks at most this many boundary cells
 
 std::int64_t pack(std::int64_t gx, std::int64_t gy) {
   return static_cast<std::int64_t>((static_cast<std::uint64_t>(gx) << 32) ^
@@ -77,7 +78,7 @@ Registration::Registration(const RegistrationConfig& config) : config_(config) {
   pairs_.reserve(config.top_cells * 9 + 8);
   pair_q_.resize(pairs_.capacity());  // pairs_ never grows past its capacity
   boundary_keys_.reserve(config.max_boundary_cells);
-  selected_.reserve(256 * 9);  // at most top_cells (<= 256) cells and their 3x3 neighbours
+  selected_.reserve(kMaxTopCells * 9);  // the top cells and their 3x3 neighbours, each once
   coarse_.resize(256 * 256);
 }
 
@@ -433,8 +434,8 @@ void Registration::stage2(const MapPoints& pts, std::span<const std::uint32_t> a
   };
   std::size_t nscored = 0;
   // Reuse residual scratch is not possible (types differ); rank in place with a bounded list.
-  Scored top[256];
-  const std::size_t keep = std::min<std::size_t>(config_.top_cells, 256);
+  Scored top[kMaxTopCells];
+  const std::size_t keep = std::min(config_.top_cells, kMaxTopCells);
   for (std::int64_t key : boundary_keys_) {
     const auto gx = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint64_t>(key) >> 32));
     const auto gy = static_cast<std::int64_t>(static_cast<std::int32_t>(key & 0xFFFFFFFF));

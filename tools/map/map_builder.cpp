@@ -19,8 +19,10 @@ namespace {
 constexpr std::uint8_t kGround = 1;
 constexpr std::uint8_t kNonGround = 2;
 
-// A crest's faces are looked for this many cells either side (1.5 m at 0.5 m cells: a berm of
-// a metre or more at 33-40 degrees falls by a step within it).
+// A crest's faces are looked for this many cells either side of it (at 0.5 m cells 1.5 m along
+// the grid's axes, 2.1 m along its diagonals). A face of 33-40 degrees falls by a step within two
+// cells; a crest cell more than about a metre from both faces is missed, but such a wide top
+// fails regions()' width test anyway.
 constexpr int kRidgeCells = 3;
 
 std::int64_t floor_div(double v, double step) { return static_cast<std::int64_t>(std::floor(v / step)); }
@@ -429,7 +431,9 @@ void MapBuilder::Impl::regions() {
         for (int dx = -2; dx <= 2; ++dx) {
           const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
           if (nb == nullptr || nb->region == id) continue;
-          // (A crest beside is the top of what the region lies on, not terrain rising over it.)
+          // A crest beside is the top of what the region lies on, not terrain rising over it: a
+          // region on a berm's corner, its crest cells now no members, would otherwise pass as a
+          // foot (intersection_ramp seed 303). A floor at a berm's foot has its face rising too.
           rises = rises || (!nb->ridge && nb->zlow > cl.zlow + config.max_step);
           falls = falls || nb->zlow < cl.zlow - config.max_step;
         }

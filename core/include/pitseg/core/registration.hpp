@@ -150,7 +150,7 @@ class Registration {
   // Stage 2's live points (of the strided scan) that landed in a cell, their coordinates.
   std::vector<float> cand_x_, cand_y_, cand_z_;
   std::size_t ncand_ = 0;
-  std::vector<std::uint32_t> selected_;  // indices into cells_ of the cells stage 2 pairs, ascending
+  std::vector<std::uint32_t> selected_;  // indices into cells_ of the cells paired with the map, ascending
   struct Pair {
     Eigen::Vector3d mu_s, mu_g;
     Eigen::Matrix3d c_s, c_g;

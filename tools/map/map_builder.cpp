@@ -358,24 +358,21 @@ void MapBuilder::Impl::slopes() {
     // reach its crest, the region grew along the crest, the crest became ground at its own height
     // and the faces beside it were filled in (narrow_curves seed 404, switchback_dust seed 303).
     // Never flat. A road's crown falls by centimetres; a bench's crest row falls on one side only.
-    bool ridge = false;
+    auto falls_toward = [&](int dx, int dy) {
+      for (int k = 1; k <= kRidgeCells; ++k) {
+        const Cell* nb = cell_at(cl.gx + dx * k, cl.gy + dy * k);
+        if (nb != nullptr && nb->zlow < cl.zlow - config.max_step) return true;
+      }
+      return false;
+    };
     static constexpr int kAxes[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
     for (const auto& ax : kAxes) {
-      bool fall[2] = {false, false};
-      for (int side = 0; side < 2; ++side) {
-        const int sx = side == 0 ? ax[0] : -ax[0], sy = side == 0 ? ax[1] : -ax[1];
-        for (int k = 1; k <= kRidgeCells && !fall[side]; ++k) {
-          const Cell* nb = cell_at(cl.gx + sx * k, cl.gy + sy * k);
-          fall[side] = nb != nullptr && nb->zlow < cl.zlow - config.max_step;
-        }
-      }
-      if (fall[0] && fall[1]) {
-        ridge = true;
+      if (falls_toward(ax[0], ax[1]) && falls_toward(-ax[0], -ax[1])) {
+        cl.ridge = true;
         break;
       }
     }
-    cl.ridge = ridge;
-    cl.flat = cl.slope_deg < config.max_ground_slope_deg && steps_ok && !ridge;
+    cl.flat = cl.slope_deg < config.max_ground_slope_deg && steps_ok && !cl.ridge;
     cl.ground_slope = cl.flat;
     // The cell's own points: a plane through them all, gentle, and no taller than a step.
     if (cl.pts.size() >= 4 && cl.zhigh - cl.zlow < config.max_step) {

@@ -214,8 +214,9 @@ TEST(MapBuilder, CellsBesideADeepDrainAreGroundAndTheDrainIsNot) {
       EXPECT_EQ(c.flags & core::kCellInterpolated, 0) << "dx " << dx << " dy " << dy;
     }
   }
-  // Taken as the rows before a drop (extend_ground()), or else refilled (fill_holes()).
-  EXPECT_EQ(b->stats().cells_crest + b->stats().cells_refilled, 8U);
+  // Flat by their road side (slopes(): the drain falls a metre below the 2 % grade, as a face
+  // does), taken as the rows before a drop (extend_ground()), or else refilled (fill_holes()).
+  EXPECT_EQ(b->stats().cells_floor_side + b->stats().cells_crest + b->stats().cells_refilled, 8U);
 }
 
 // Up a bench face: a strip of bench floor a cell wide between the crest and the foot of a berm
@@ -269,7 +270,9 @@ TEST(MapBuilder, TheRowBeforeACrestIsGroundButABermsFaceIsNot) {
   for (const double x : {12.25, 16.25, 20.25}) {
     EXPECT_NE(cell(b, x, 7.25).cls, core::CellClass::kGround) << "the berm's face above its toe, x = " << x;
   }
-  EXPECT_GE(b->stats().cells_crest, 30U);  // the row along the crest, 16 m long
+  // The row along the crest, 16 m long: flat by its floor side (slopes()) or level with the
+  // ground beside it (extend_ground()).
+  EXPECT_GE(b->stats().cells_floor_side + b->stats().cells_crest, 30U);
   EXPECT_EQ(b->stats().cells_scraps, 0U);
 }
 
@@ -411,6 +414,40 @@ TEST(MapBuilder, ASparseCellsPlaneFollowsTheGradeNotItsScanLines) {
     found = true;
   }
   EXPECT_TRUE(found);
+}
+
+// A bench floor far below and across the road, seen as a strip in a few scan lines 0.7 m apart,
+// up to the crest of the face falling to the next bench. Its crest row's 3x3 plane takes in the
+// face and tilts past the slope limit; the row behind it, half its cells without a point, is too
+// sparse for the crest row to join it level (narrow_curves seeds 202 and 404: 31 and 34 such
+// cells, truth ground). The crest row is flat by its floor side: gentle there, and the face
+// beside it falls more steeply than 45°. Below the crest the face is no ground.
+TEST(MapBuilder, ABenchsCrestRowSeenSparselyIsGroundByItsFloorSide) {
+  Pts pts;
+  surface(pts, 0.0F, 12.0F, -10.0F, 10.0F, 0.1F, [](float, float) { return 0.0F; });  // road
+  for (float x = 22.5F; x < 24.0F; x += 0.15F) {  // the face rising from the floor's back, 63°
+    for (float y = -9.9F; y < 10.0F; y += 0.25F) pts.emplace_back(x, y, -10.0F + 2.0F * (24.0F - x));
+  }
+  for (const float x : {24.1F, 24.8F, 25.5F, 26.2F, 26.9F, 27.6F, 28.3F, 29.05F, 29.75F}) {
+    for (float y = -9.9F; y < 10.0F; y += 0.25F) {
+      // Every other cell of the scan lines but the crest's is empty (grazing dropout).
+      if (x < 29.5F && x > 28.2F && static_cast<int>(std::floor(y / 0.5F)) % 2 == 0) continue;
+      pts.emplace_back(x, y, -10.0F + 0.02F * std::sin(3.0F * y));
+    }
+  }
+  for (float x = 30.0F; x < 32.0F; x += 0.15F) {  // the face down to the next bench, 63°
+    for (float y = -9.9F; y < 10.0F; y += 0.25F) pts.emplace_back(x, y, -10.0F - 2.0F * (x - 30.0F));
+  }
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  int crest = 0, rows = 0;
+  for (double y = -7.75; y < 8.0; y += 0.5) {
+    crest += cell(b, 29.75, y).cls == core::CellClass::kGround ? 1 : 0;
+    ++rows;
+    EXPECT_EQ(cell(b, 26.25, y).cls, core::CellClass::kGround) << "the floor, y = " << y;
+    EXPECT_NE(cell(b, 30.75, y).cls, core::CellClass::kGround) << "the face, y = " << y;
+  }
+  EXPECT_EQ(crest, rows) << "crest row cells ground";
+  EXPECT_GE(b->stats().cells_floor_side, 16U);
 }
 
 // The road's last row at a wall's toe, seen in one point per cell at the road's level: the wall

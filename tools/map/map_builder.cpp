@@ -24,6 +24,9 @@ constexpr std::uint8_t kNonGround = 2;
 // cells; a crest cell more than about a metre from both faces is missed, but such a wide top
 // fails regions()' width test anyway.
 constexpr int kRidgeCells = 3;
+// A face falls away steeper than this (rise over run; 1 = 45°): steeper than a berm's dumped flank
+// or a rough floor's swell, as a bench's face or a cut is.
+constexpr double kFaceGrade = 1.0;
 
 std::int64_t floor_div(double v, double step) { return static_cast<std::int64_t>(std::floor(v / step)); }
 
@@ -317,6 +320,7 @@ void MapBuilder::Impl::make_cells() {
 
 void MapBuilder::Impl::slopes() {
   const double c = config.cell;
+  const double tan_max = std::tan(config.max_ground_slope_deg * std::numbers::pi / 180.0);
   for (Cell& cl : cells) {
     // Plane through the lowest surfaces of the 3x3 neighbourhood.
     Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
@@ -346,7 +350,7 @@ void MapBuilder::Impl::slopes() {
         const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
         if (nb == nullptr || nb == &cl) continue;
         const double dist = c * std::hypot(dx, dy);
-        if (std::abs(nb->zlow - cl.zlow) > config.max_step + dist * std::tan(config.max_ground_slope_deg * std::numbers::pi / 180.0)) {
+        if (std::abs(nb->zlow - cl.zlow) > config.max_step + dist * tan_max) {
           steps_ok = false;
           break;
         }
@@ -373,6 +377,75 @@ void MapBuilder::Impl::slopes() {
       }
     }
     cl.flat = cl.slope_deg < config.max_ground_slope_deg && steps_ok && !cl.ridge;
+    // A bench's crest row: its 3x3 plane takes in the face falling away beside it and tilts past
+    // the limit although the cell lies on the floor. Where the floor behind it is seen sparsely
+    // (far scan lines, half their cells empty), extend_ground()'s crest join finds too few level
+    // ground cells beside it (narrow_curves seeds 202 and 404). Such a cell is flat by its floor
+    // side: the cell and its neighbours on one side of an axis make a gentle plane with gentle
+    // steps, the floor goes on beyond them, and the other side only falls, more steeply than
+    // kFaceGrade, within two cells. A rough floor's swell or a berm's dumped flank falls less
+    // steeply (switchback_dust's bench floors, truth non-ground at 15-23°, stay as they were); across
+    // a face's slope no side is gentle; terrain rising on the other side (a toe) rules it out.
+    if (!cl.flat && !cl.ridge) {
+      static constexpr int kSides[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+      for (const auto& side : kSides) {
+        Eigen::Matrix3d sa = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d sb = Eigen::Vector3d::Zero();
+        int sn = 0;
+        bool side_steps = true;
+        bool drop = false;  // the other side falls away as a face does
+        for (int dy = -1; dy <= 1 && side_steps; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+            if (nb == nullptr) continue;
+            const double dist = c * std::hypot(dx, dy);
+            if (dx * side[0] < 0 || dy * side[1] < 0) {  // the other side may only fall away
+              if (nb->zlow > cl.zlow + config.max_step) side_steps = false;
+              if (!side_steps) break;
+              drop = drop || nb->zlow < cl.zlow - config.max_step - dist * kFaceGrade;
+              continue;
+            }
+            if (std::abs(nb->zlow - cl.zlow) > config.max_step + dist * tan_max) {
+              side_steps = false;
+              break;
+            }
+            const Eigen::Vector3d row(1.0, dx * c, dy * c);
+            sa += row * row.transpose();
+            sb += row * double{nb->zlow};
+            ++sn;
+          }
+        }
+        for (int t = -1; t <= 1 && !drop; ++t) {  // two cells out on the other side
+          const int fx = -2 * side[0] + t * side[1], fy = -2 * side[1] + t * side[0];
+          const Cell* far = cell_at(cl.gx + fx, cl.gy + fy);
+          drop = far != nullptr && far->zlow < cl.zlow - config.max_step - c * std::hypot(fx, fy) * kFaceGrade;
+        }
+        if (!side_steps || !drop || sn < 4 || std::abs(sa.determinant()) <= 1e-9) continue;
+        // The floor goes on: the first cell seen two or three cells out on this side lies at the
+        // cell's level (a berm's crest row, its back face unseen, has nothing there).
+        bool goes_on = false;
+        for (int k = 2; k <= kRidgeCells; ++k) {
+          const Cell* nb = cell_at(cl.gx + side[0] * k, cl.gy + side[1] * k);
+          if (nb == nullptr) continue;
+          if (std::abs(nb->zlow - cl.zlow) > config.max_step + c * k * tan_max) {
+            goes_on = false;
+            break;
+          }
+          goes_on = true;
+        }
+        if (!goes_on) continue;
+        const Eigen::Vector3d p = sa.ldlt().solve(sb);
+        if (std::hypot(p[1], p[2]) < tan_max) {
+          cl.gxs = static_cast<float>(p[1]);
+          cl.gys = static_cast<float>(p[2]);
+          cl.slope_deg = static_cast<float>(std::atan(std::hypot(p[1], p[2])) * 180.0 / std::numbers::pi);
+          cl.slope_measured = true;
+          cl.flat = true;
+          ++stats.cells_floor_side;
+          break;
+        }
+      }
+    }
     cl.ground_slope = cl.flat;
     // The cell's own points: a plane through them all, gentle, and no taller than a step.
     if (cl.pts.size() >= 4 && cl.zhigh - cl.zlow < config.max_step) {

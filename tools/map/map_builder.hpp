@@ -67,6 +67,7 @@ struct BuildStats {
   std::uint64_t cells_refilled = 0;  ///< enclosed cells whose own top lies at the ground's level
   std::uint64_t cells_scraps = 0;    ///< lone level cells of far ground at the level of ground near them
   std::uint64_t cells_crest = 0;     ///< level cells before a crest, level with the ground beside them
+  std::uint64_t cells_floor_side = 0;  ///< crest rows flat by their floor side (a face falling away beside them)
   std::uint64_t cells_toe = 0;       ///< cells at a toe whose points all lie level with the ground beside them
   std::uint64_t cells_undecided = 0; ///< cells seen in a few level points that no rule made ground: written unknown
   std::uint64_t packets_without_pose = 0, frames_without_pose = 0;

@@ -421,8 +421,9 @@ void MapBuilder::Impl::slopes() {
           drop = far != nullptr && far->zlow < cl.zlow - config.max_step - c * std::hypot(fx, fy) * kFaceGrade;
         }
         if (!side_steps || !drop || sn < 4 || std::abs(sa.determinant()) <= 1e-9) continue;
-        // The floor goes on: the first cell seen two or three cells out on this side lies at the
-        // cell's level (a berm's crest row, its back face unseen, has nothing there).
+        // The floor goes on: two or three cells out on this side one cell at least is seen, and
+        // every one seen lies at the cell's level (a berm's crest row, its back face unseen, has
+        // nothing there).
         bool goes_on = false;
         for (int k = 2; k <= kRidgeCells; ++k) {
           const Cell* nb = cell_at(cl.gx + side[0] * k, cl.gy + side[1] * k);

@@ -192,10 +192,11 @@ TEST(MapBuilder, ThickGroundLayerIsGroundNotMixed) {
   EXPECT_EQ(cell(b, 20.25, 5.25).cls, core::CellClass::kMixed) << "the box on the ground";
 }
 
-// A drain 0.6 m deep, one cell wide, in the road: the cells around it fail the flatness test
+// A drain 0.6 m deep, one cell wide, in the road: the cells around it fail the 3x3 flatness test
 // (their 3x3 neighbourhood holds its bottom, a step over max_step), though their own points lie on
 // the road. Enclosed by ground, they are ground measured from their own points, not holes with an
-// interpolated plane; the drain itself stays a hole below the ground.
+// interpolated plane; the drain itself stays a hole below the ground. (On the 2 % grade the drain
+// lies a metre below the cells uphill of it, as a face would: those are flat by their road side.)
 TEST(MapBuilder, CellsBesideADeepDrainAreGroundAndTheDrainIsNot) {
   Pts pts;
   surface(pts, 10.0F, 30.0F, -10.0F, 10.0F, 0.1F, [](float x, float y) {
@@ -270,8 +271,10 @@ TEST(MapBuilder, TheRowBeforeACrestIsGroundButABermsFaceIsNot) {
   for (const double x : {12.25, 16.25, 20.25}) {
     EXPECT_NE(cell(b, x, 7.25).cls, core::CellClass::kGround) << "the berm's face above its toe, x = " << x;
   }
-  // The row along the crest, 16 m long: flat by its floor side (slopes()) or level with the
-  // ground beside it (extend_ground()).
+  for (double y = -9.75; y < 6.5; y += 0.5) {  // the row along the crest, 16 m long
+    EXPECT_EQ(cell(b, 23.75, y).cls, core::CellClass::kGround) << "the row before the crest, y = " << y;
+  }
+  // Flat by its floor side (slopes()) or level with the ground beside it (extend_ground()).
   EXPECT_GE(b->stats().cells_floor_side + b->stats().cells_crest, 30U);
   EXPECT_EQ(b->stats().cells_scraps, 0U);
 }
@@ -420,8 +423,9 @@ TEST(MapBuilder, ASparseCellsPlaneFollowsTheGradeNotItsScanLines) {
 // up to the crest of the face falling to the next bench. Its crest row's 3x3 plane takes in the
 // face and tilts past the slope limit; the row behind it, half its cells without a point, is too
 // sparse for the crest row to join it level (narrow_curves seeds 202 and 404: 31 and 34 such
-// cells, truth ground). The crest row is flat by its floor side: gentle there, and the face
-// beside it falls more steeply than 45°. Below the crest the face is no ground.
+// cells, truth ground). Every other crest cell (the one behind it seen) is flat by its floor
+// side: gentle there, the floor going on, and the face beside it steep; the rest then join it
+// level. Below the crest the face is no ground.
 TEST(MapBuilder, ABenchsCrestRowSeenSparselyIsGroundByItsFloorSide) {
   Pts pts;
   surface(pts, 0.0F, 12.0F, -10.0F, 10.0F, 0.1F, [](float, float) { return 0.0F; });  // road
@@ -448,6 +452,7 @@ TEST(MapBuilder, ABenchsCrestRowSeenSparselyIsGroundByItsFloorSide) {
   }
   EXPECT_EQ(crest, rows) << "crest row cells ground";
   EXPECT_GE(b->stats().cells_floor_side, 16U);
+  EXPECT_GE(b->stats().cells_crest, 16U);
 }
 
 // The road's last row at a wall's toe, seen in one point per cell at the road's level: the wall

@@ -75,7 +75,8 @@ struct Cell {
   bool slope_measured = false;  // the 3x3 plane had enough cells (else the slope is taken as 0)
   bool level_top = false;  // the cell's own points lie on a gentle plane (a ledge too narrow for the 3x3)
   bool ridge = false;      // a crest: its lowest surface falls away on two opposite sides (never flat)
-  bool ground_slope = false;  // gxs, gys are a ground slope: the 3x3 plane was flat, or fill_holes() interpolated it
+  bool ground_slope = false;  // gxs, gys are a ground slope: the 3x3 plane or the floor side's was flat, or fill_holes() interpolated it
+  bool floor_side = false;    // flat by its floor side (slopes()): a crest row whose 3x3 plane took in the face
   bool ledge = false;      // ground of a ledge (ledges()): no road edge, no way onto it from the road
   bool trajectory = false;
   int region = -1;
@@ -381,11 +382,15 @@ void MapBuilder::Impl::slopes() {
     // the limit although the cell lies on the floor. Where the floor behind it is seen sparsely
     // (far scan lines, half their cells empty), extend_ground()'s crest join finds too few level
     // ground cells beside it (narrow_curves seeds 202 and 404). Such a cell is flat by its floor
-    // side: the cell and its neighbours on one side of an axis make a gentle plane with gentle
-    // steps, the floor goes on beyond them, and the other side only falls, more steeply than
-    // kFaceGrade, within two cells. A rough floor's swell or a berm's dumped flank falls less
-    // steeply (switchback_dust's bench floors, truth non-ground at 15-23°, stay as they were); across
-    // a face's slope no side is gentle; terrain rising on the other side (a toe) rules it out.
+    // side when
+    // - the cell and its neighbours on one side of an axis make a gentle plane with gentle steps,
+    // - the floor goes on beyond them (the cells seen two and three out on that side are level),
+    // - none of the neighbours on the other side rises by a step, and one of them, or of the
+    //   cells two out there, lies lower by more than a step plus kFaceGrade times its distance
+    //   (58° past the step one cell out, 52° two out).
+    // A rough floor's swell or a berm's dumped flank falls less steeply (switchback_dust's bench
+    // floors, truth non-ground at 15-23°, stay as they were); across a face's slope no side is
+    // gentle; a toe rises on the other side.
     if (!cl.flat && !cl.ridge) {
       static constexpr int kSides[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
       for (const auto& side : kSides) {
@@ -399,9 +404,11 @@ void MapBuilder::Impl::slopes() {
             const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
             if (nb == nullptr) continue;
             const double dist = c * std::hypot(dx, dy);
-            if (dx * side[0] < 0 || dy * side[1] < 0) {  // the other side may only fall away
-              if (nb->zlow > cl.zlow + config.max_step) side_steps = false;
-              if (!side_steps) break;
+            if (dx * side[0] + dy * side[1] < 0) {  // the other side may only fall away
+              if (nb->zlow > cl.zlow + config.max_step) {
+                side_steps = false;
+                break;
+              }
               drop = drop || nb->zlow < cl.zlow - config.max_step - dist * kFaceGrade;
               continue;
             }
@@ -415,15 +422,16 @@ void MapBuilder::Impl::slopes() {
             ++sn;
           }
         }
+        if (!side_steps) continue;
         for (int t = -1; t <= 1 && !drop; ++t) {  // two cells out on the other side
           const int fx = -2 * side[0] + t * side[1], fy = -2 * side[1] + t * side[0];
           const Cell* far = cell_at(cl.gx + fx, cl.gy + fy);
           drop = far != nullptr && far->zlow < cl.zlow - config.max_step - c * std::hypot(fx, fy) * kFaceGrade;
         }
-        if (!side_steps || !drop || sn < 4 || std::abs(sa.determinant()) <= 1e-9) continue;
-        // The floor goes on: two or three cells out on this side one cell at least is seen, and
-        // every one seen lies at the cell's level (a berm's crest row, its back face unseen, has
-        // nothing there).
+        if (!drop || sn < 4 || std::abs(sa.determinant()) <= 1e-9) continue;
+        // The floor goes on: two or three cells out on this side (as far as a ridge's faces are
+        // looked for) one cell at least is seen, and every one seen lies at the cell's level (a
+        // berm's crest row, its back face unseen, has nothing there).
         bool goes_on = false;
         for (int k = 2; k <= kRidgeCells; ++k) {
           const Cell* nb = cell_at(cl.gx + side[0] * k, cl.gy + side[1] * k);
@@ -440,9 +448,8 @@ void MapBuilder::Impl::slopes() {
           cl.gxs = static_cast<float>(p[1]);
           cl.gys = static_cast<float>(p[2]);
           cl.slope_deg = static_cast<float>(std::atan(std::hypot(p[1], p[2])) * 180.0 / std::numbers::pi);
-          cl.slope_measured = true;
           cl.flat = true;
-          ++stats.cells_floor_side;
+          cl.floor_side = true;
           break;
         }
       }
@@ -688,6 +695,7 @@ void MapBuilder::Impl::extend_ground() {
   for (const Join& j : joins) {
     Cell& cl = cells[j.cell];
     cl.ground_region = true;
+    cl.floor_side = false;  // counted as joined (a floor-side cell whose region was not ground)
     cl.ledge = cells[j.ground].ledge;
     cl.region = cells[j.ground].region;
     std::uint64_t* const counts[] = {&stats.cells_scraps, &stats.cells_crest, &stats.cells_toe};
@@ -737,8 +745,9 @@ void MapBuilder::Impl::layer(Cell& cl, float zbase) {
     if (ng >= 2) {
       // Least squares with a prior on the gradient (BuildConfig): a weight of (point sigma /
       // gradient sigma)² on each gradient term's deviation from it. The prior is the surface
-      // slope where that is a ground slope. A cell made ground although its 3x3 plane tilts past
-      // the limit (the row before a crest, a ledge, a scrap) is level by those rules: prior level.
+      // slope where that is a ground slope (a crest row flat by its floor side: the floor side's).
+      // A cell made ground although its 3x3 plane tilts past the limit (the row before a crest
+      // joined by extend_ground(), a ledge, a scrap) is level by those rules: prior level.
       const double w = std::pow(double{config.plane_point_sigma} / double{config.plane_gradient_sigma}, 2);
       a(1, 1) += w;
       a(2, 2) += w;
@@ -927,6 +936,7 @@ void MapBuilder::Impl::fill_holes() {
       const float band = config.ground_band + config.cell * std::hypot(fl.gxs, fl.gys);
       if (own->zhigh <= fl.z + band && own->zhigh >= fl.z - band) {  // its top is ground: ng > 0
         own->ground_region = true;
+        own->floor_side = false;  // counted as refilled
         own->gxs = fl.gxs;
         own->gys = fl.gys;
         own->ground_slope = true;
@@ -1001,6 +1011,7 @@ void MapBuilder::Impl::make_tiles() {
     if (cl.cls == static_cast<std::uint8_t>(core::CellClass::kGround)) ++stats.cells_ground;
     if (cl.cls == static_cast<std::uint8_t>(core::CellClass::kNonGround)) ++stats.cells_nonground;
     if (cl.cls == static_cast<std::uint8_t>(core::CellClass::kMixed)) ++stats.cells_mixed;
+    if (cl.floor_side && cl.ground_region) ++stats.cells_floor_side;
     if (!cl.pts.empty()) {
       float zmin = std::numeric_limits<float>::max(), zmax = -zmin;
       Eigen::Vector3d mu = Eigen::Vector3d::Zero();

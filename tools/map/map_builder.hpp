@@ -41,10 +41,10 @@ struct BuildConfig {
   float scrap_radius = 6.0F;        ///< level scraps of far ground join accepted ground this near...
   float scrap_grade = 0.10F;        ///< ...within max_step plus this rise per metre (the steepest road grade)
   // A cell's ground plane: a least-squares fit to its ground points, with a Gaussian prior on
-  // its gradient: the lowest surface's slope over the 3x3 cells around it (or the interpolated
-  // slope of a refilled hole; level where that 3x3 plane is too steep for ground). A sparse far
-  // cell's points often lie on one or two scan lines across it, and a free fit tilts the plane at
-  // random about them. The prior weighs as much as some 17 evenly spread points of a 0.5 m cell,
+  // its gradient: the lowest surface's slope over the 3x3 cells around it (or over a crest row's
+  // floor side, or the interpolated slope of a refilled hole; level where those are too steep
+  // for ground). A sparse far cell's points often lie on one or two scan lines across it, and a
+  // free fit tilts the plane at random about them. The prior weighs as much as some 17 evenly spread points of a 0.5 m cell,
   // so it makes up about half of even a dense cell's gradient: over the 3x3 cells the road's
   // slope is measured better than within one.
   float plane_point_sigma = 0.03F;     ///< height noise per point, m
@@ -67,7 +67,7 @@ struct BuildStats {
   std::uint64_t cells_refilled = 0;  ///< enclosed cells whose own top lies at the ground's level
   std::uint64_t cells_scraps = 0;    ///< lone level cells of far ground at the level of ground near them
   std::uint64_t cells_crest = 0;     ///< level cells before a crest, level with the ground beside them
-  std::uint64_t cells_floor_side = 0;  ///< crest rows flat by their floor side (a face falling away beside them)
+  std::uint64_t cells_floor_side = 0; ///< ground crest rows flat by their floor side (a face falling away beside them)
   std::uint64_t cells_toe = 0;       ///< cells at a toe whose points all lie level with the ground beside them
   std::uint64_t cells_undecided = 0; ///< cells seen in a few level points that no rule made ground: written unknown
   std::uint64_t packets_without_pose = 0, frames_without_pose = 0;

@@ -455,6 +455,31 @@ TEST(MapBuilder, ABenchsCrestRowSeenSparselyIsGroundByItsFloorSide) {
   EXPECT_GE(b->stats().cells_crest, 16U);
 }
 
+// What the floor-side rule must leave alone. A floor ending at a dumped flank of 40° (a berm's
+// or a spoil slope's): the flank falls less steeply than a face, so the row above it is not flat
+// by its floor side (with any drop past a step taken as a face, 15 cells of it would be). A block
+// 1.5 m tall and 1.5 m deep with a 63° front face, its back never seen (a berm's top from the
+// road): its top stays no ground.
+TEST(MapBuilder, AFloorSideNeedsAFaceBelowAndTheFloorGoingOn) {
+  Pts pts;
+  surface(pts, 8.0F, 30.0F, -8.0F, 8.0F, 0.1F, [](float x, float y) {
+    if (y < 0.0F) {                                // a floor ending at a 40° flank
+      if (x < 22.0F) return 0.0F;
+      return x < 26.0F ? -0.84F * (x - 22.0F) : -3.36F;
+    }
+    if (x < 20.0F) return 0.0F;                    // road
+    if (x < 20.75F) return 2.0F * (x - 20.0F);     // the block's front face, 63°
+    return x < 22.25F ? 1.5F : kNaN;               // its top; the back unseen
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  EXPECT_EQ(b->stats().cells_floor_side, 0U);
+  for (double x = 20.75; x < 22.3; x += 0.5) {
+    EXPECT_NE(cell(b, x, 4.25).cls, core::CellClass::kGround) << "the block's top, x = " << x;
+  }
+  EXPECT_EQ(cell(b, 15.25, 4.25).cls, core::CellClass::kGround) << "the road";
+  EXPECT_EQ(cell(b, 15.25, -4.25).cls, core::CellClass::kGround) << "the floor";
+}
+
 // The road's last row at a wall's toe, seen in one point per cell at the road's level: the wall
 // beside it, seen only from 0.4 m up, tilts its 3x3 plane past the slope limit and rises within
 // two cells, so no rule took it, and the live road there read non-ground. All its points lie

@@ -6,6 +6,7 @@
 #include <map>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
@@ -138,6 +139,7 @@ struct MapBuilder::Impl {
   void filter_voxels();
   void make_cells();
   void slopes();
+  std::optional<Eigen::Vector2d> floor_side_slope(const Cell& cl, double tan_max);
   void regions();
   void ledges();
   void extend_ground();
@@ -319,6 +321,66 @@ void MapBuilder::Impl::make_cells() {
   }
 }
 
+// The gradient of a crest row's floor side, or none (slopes() says when a cell has one).
+std::optional<Eigen::Vector2d> MapBuilder::Impl::floor_side_slope(const Cell& cl, double tan_max) {
+  const double c = config.cell;
+  static constexpr int kSides[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  for (const auto& side : kSides) {
+    Eigen::Matrix3d sa = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d sb = Eigen::Vector3d::Zero();
+    int sn = 0;
+    bool side_steps = true;
+    bool drop = false;  // the other side falls away as a face does
+    for (int dy = -1; dy <= 1 && side_steps; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+        if (nb == nullptr) continue;
+        const double dist = c * std::hypot(dx, dy);
+        if (dx * side[0] + dy * side[1] < 0) {  // the other side may only fall away
+          if (nb->zlow > cl.zlow + config.max_step) {
+            side_steps = false;
+            break;
+          }
+          drop = drop || nb->zlow < cl.zlow - config.max_step - dist * kFaceGrade;
+          continue;
+        }
+        if (std::abs(nb->zlow - cl.zlow) > config.max_step + dist * tan_max) {
+          side_steps = false;
+          break;
+        }
+        const Eigen::Vector3d row(1.0, dx * c, dy * c);
+        sa += row * row.transpose();
+        sb += row * double{nb->zlow};
+        ++sn;
+      }
+    }
+    if (!side_steps) continue;
+    for (int t = -1; t <= 1 && !drop; ++t) {  // two cells out on the other side
+      const int fx = -2 * side[0] + t * side[1], fy = -2 * side[1] + t * side[0];
+      const Cell* far = cell_at(cl.gx + fx, cl.gy + fy);
+      drop = far != nullptr && far->zlow < cl.zlow - config.max_step - c * std::hypot(fx, fy) * kFaceGrade;
+    }
+    if (!drop || sn < 4 || std::abs(sa.determinant()) <= 1e-9) continue;
+    // The floor goes on: two or three cells out on this side (as far as a ridge's faces are
+    // looked for) one cell at least is seen, and every one seen lies at the cell's level (a
+    // berm's crest row, its back face unseen, has nothing there).
+    bool goes_on = false;
+    for (int k = 2; k <= kRidgeCells; ++k) {
+      const Cell* nb = cell_at(cl.gx + side[0] * k, cl.gy + side[1] * k);
+      if (nb == nullptr) continue;
+      if (std::abs(nb->zlow - cl.zlow) > config.max_step + c * k * tan_max) {
+        goes_on = false;
+        break;
+      }
+      goes_on = true;
+    }
+    if (!goes_on) continue;
+    const Eigen::Vector3d p = sa.ldlt().solve(sb);
+    if (std::hypot(p[1], p[2]) < tan_max) return Eigen::Vector2d(p[1], p[2]);
+  }
+  return std::nullopt;
+}
+
 void MapBuilder::Impl::slopes() {
   const double c = config.cell;
   const double tan_max = std::tan(config.max_ground_slope_deg * std::numbers::pi / 180.0);
@@ -392,66 +454,12 @@ void MapBuilder::Impl::slopes() {
     // floors, truth non-ground at 15-23°, stay as they were); across a face's slope no side is
     // gentle; a toe rises on the other side.
     if (!cl.flat && !cl.ridge) {
-      static constexpr int kSides[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-      for (const auto& side : kSides) {
-        Eigen::Matrix3d sa = Eigen::Matrix3d::Zero();
-        Eigen::Vector3d sb = Eigen::Vector3d::Zero();
-        int sn = 0;
-        bool side_steps = true;
-        bool drop = false;  // the other side falls away as a face does
-        for (int dy = -1; dy <= 1 && side_steps; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
-            if (nb == nullptr) continue;
-            const double dist = c * std::hypot(dx, dy);
-            if (dx * side[0] + dy * side[1] < 0) {  // the other side may only fall away
-              if (nb->zlow > cl.zlow + config.max_step) {
-                side_steps = false;
-                break;
-              }
-              drop = drop || nb->zlow < cl.zlow - config.max_step - dist * kFaceGrade;
-              continue;
-            }
-            if (std::abs(nb->zlow - cl.zlow) > config.max_step + dist * tan_max) {
-              side_steps = false;
-              break;
-            }
-            const Eigen::Vector3d row(1.0, dx * c, dy * c);
-            sa += row * row.transpose();
-            sb += row * double{nb->zlow};
-            ++sn;
-          }
-        }
-        if (!side_steps) continue;
-        for (int t = -1; t <= 1 && !drop; ++t) {  // two cells out on the other side
-          const int fx = -2 * side[0] + t * side[1], fy = -2 * side[1] + t * side[0];
-          const Cell* far = cell_at(cl.gx + fx, cl.gy + fy);
-          drop = far != nullptr && far->zlow < cl.zlow - config.max_step - c * std::hypot(fx, fy) * kFaceGrade;
-        }
-        if (!drop || sn < 4 || std::abs(sa.determinant()) <= 1e-9) continue;
-        // The floor goes on: two or three cells out on this side (as far as a ridge's faces are
-        // looked for) one cell at least is seen, and every one seen lies at the cell's level (a
-        // berm's crest row, its back face unseen, has nothing there).
-        bool goes_on = false;
-        for (int k = 2; k <= kRidgeCells; ++k) {
-          const Cell* nb = cell_at(cl.gx + side[0] * k, cl.gy + side[1] * k);
-          if (nb == nullptr) continue;
-          if (std::abs(nb->zlow - cl.zlow) > config.max_step + c * k * tan_max) {
-            goes_on = false;
-            break;
-          }
-          goes_on = true;
-        }
-        if (!goes_on) continue;
-        const Eigen::Vector3d p = sa.ldlt().solve(sb);
-        if (std::hypot(p[1], p[2]) < tan_max) {
-          cl.gxs = static_cast<float>(p[1]);
-          cl.gys = static_cast<float>(p[2]);
-          cl.slope_deg = static_cast<float>(std::atan(std::hypot(p[1], p[2])) * 180.0 / std::numbers::pi);
-          cl.flat = true;
-          cl.floor_side = true;
-          break;
-        }
+      if (const auto g = floor_side_slope(cl, tan_max)) {
+        cl.gxs = static_cast<float>(g->x());
+        cl.gys = static_cast<float>(g->y());
+        cl.slope_deg = static_cast<float>(std::atan(g->norm()) * 180.0 / std::numbers::pi);
+        cl.flat = true;
+        cl.floor_side = true;
       }
     }
     cl.ground_slope = cl.flat;

@@ -422,8 +422,8 @@ TEST(MapBuilder, ASparseCellsPlaneFollowsTheGradeNotItsScanLines) {
 // A bench floor far below and across the road, seen as a strip in a few scan lines 0.7 m apart,
 // up to the crest of the face falling to the next bench. Its crest row's 3x3 plane takes in the
 // face and tilts past the slope limit; the row behind it, half its cells without a point, is too
-// sparse for the crest row to join it level (narrow_curves seeds 202 and 404: 31 and 34 such
-// cells, truth ground). Every other crest cell (the one behind it seen) is flat by its floor
+// sparse for the crest row to join it level (narrow_curves seeds 202 and 404: the rule below
+// leaves 23 and 16 fewer truth-ground cells non-ground). Every other crest cell (the one behind it seen) is flat by its floor
 // side: gentle there, the floor going on, and the face beside it steep; the rest then join it
 // level. Below the crest the face is no ground.
 TEST(MapBuilder, ABenchsCrestRowSeenSparselyIsGroundByItsFloorSide) {

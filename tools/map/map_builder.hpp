@@ -44,9 +44,9 @@ struct BuildConfig {
   // its gradient: the lowest surface's slope over the 3x3 cells around it (or over a crest row's
   // floor side, or the interpolated slope of a refilled hole; level where those are too steep
   // for ground). A sparse far cell's points often lie on one or two scan lines across it, and a
-  // free fit tilts the plane at random about them. The prior weighs as much as some 17 evenly spread points of a 0.5 m cell,
-  // so it makes up about half of even a dense cell's gradient: over the 3x3 cells the road's
-  // slope is measured better than within one.
+  // free fit tilts the plane at random about them. The prior weighs as much as some 17 evenly
+  // spread points of a 0.5 m cell, so it makes up about half of even a dense cell's gradient:
+  // over the 3x3 cells the road's slope is measured better than within one.
   float plane_point_sigma = 0.03F;     ///< height noise per point, m
   float plane_gradient_sigma = 0.05F;  ///< the prior's 1σ, rise per metre
   // Boundaries and holes.

@@ -360,8 +360,8 @@ TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
 // it and up the crest: the 3x3 plane through a crest is level across it (both faces fall alike).
 // The crest joined the ground, at its own height, and so did the faces' upper cells (narrow_curves
 // seed 404: 51 berm cells, 0.3 m crests with rough faces). A crest falls by more than a step on
-// two opposite sides: never flat. Its cells keep a ground model only as the floors' surface
-// interpolated under the berm (mixed).
+// two opposite sides: never flat. Its cells keep no ground model: with the berm running on
+// along the road they are not interpolated from the floors either (fill_holes()).
 TEST(MapBuilder, ACrestIsNotGroundWhereTheFloorBehindALowBermReachesIt) {
   Pts pts;
   const float tan38 = std::tan(38.0F * 3.14159265F / 180.0F);
@@ -384,6 +384,43 @@ TEST(MapBuilder, ACrestIsNotGroundWhereTheFloorBehindALowBermReachesIt) {
       const CellInfo c = cell(b, x, y);
       EXPECT_NE(c.cls, core::CellClass::kGround) << "the berm at x = " << x << ", y = " << y;
       EXPECT_FALSE(c.ground_z > 0.3F) << "the berm's ground at x = " << x << ", y = " << y << ": " << c.ground_z;
+    }
+  }
+}
+
+// A berm runs on along the road, with flat ground on both sides of it; a parked truck's box
+// (10 m by 4 m, 3 m high) stands on the road. Ground lies within the fill radius of both across
+// and diagonally, but along the berm it runs on for tens of metres: the berm is no hole to
+// interpolate under (narrow_curves: 0.9 m berms between the road and a floor at a wall's foot had
+// taken the floors' surface, and the road's edge moved to the berm's back toe). The box ends 5 m
+// from its centre, within twice the radius: the road goes on under it.
+TEST(MapBuilder, ABermRunningOnIsNoHoleButAParkedTrucksFootprintIs) {
+  Pts pts;
+  const float tan38 = std::tan(38.0F * 3.14159265F / 180.0F);
+  const float run = 1.2F / tan38, crest0 = 20.0F + run, crest1 = crest0 + 1.0F, back = crest1 + run;
+  surface(pts, 10.0F, 32.0F, -20.0F, 20.0F, 0.1F, [&](float x, float y) {
+    if (x >= 12.0F && x < 16.0F && std::abs(y) < 5.0F) return 3.0F;  // the truck's top
+    if (x < 20.0F) return 0.0F;                                      // road
+    if (x < crest0) return (x - 20.0F) * tan38;                      // front face
+    if (x < crest1) return 1.2F;                                     // crest
+    if (x < back) return 1.2F - (x - crest1) * tan38;                // back face
+    return 0.0F;                                                     // the floor behind
+  });
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double y : {-10.25, 0.25, 10.25}) {
+    EXPECT_EQ(cell(b, 18.25, y).cls, core::CellClass::kGround) << "road, y = " << y;
+    EXPECT_EQ(cell(b, 28.25, y).cls, core::CellClass::kGround) << "the floor behind, y = " << y;
+    for (const double x : {21.25, 21.75, 22.25, 22.75}) {
+      const CellInfo c = cell(b, x, y);
+      EXPECT_EQ(c.cls, core::CellClass::kNonGround) << "the berm at x = " << x << ", y = " << y;
+      EXPECT_EQ(c.flags & core::kCellInterpolated, 0) << "the berm at x = " << x << ", y = " << y;
+    }
+  }
+  for (const double x : {13.25, 14.75}) {
+    for (const double y : {-3.25, 0.25, 3.25}) {
+      const CellInfo c = cell(b, x, y);
+      EXPECT_NE(c.flags & core::kCellInterpolated, 0) << "under the truck at x = " << x << ", y = " << y;
+      EXPECT_NEAR(c.ground_z, 0.0F, 0.05F) << "under the truck at x = " << x << ", y = " << y;
     }
   }
 }

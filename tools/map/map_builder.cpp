@@ -897,6 +897,7 @@ void MapBuilder::Impl::fill_holes() {
     }
     frontier.swap(next);
   }
+  // Eight directions; kDirs[i] and kDirs[i + 4] are opposite.
   static constexpr int kDirs[8][2] = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
   struct Fill {
     std::int64_t gx, gy;
@@ -909,13 +910,15 @@ void MapBuilder::Impl::fill_holes() {
     const auto gx = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint64_t>(key) >> 32));
     const auto gy = static_cast<std::int64_t>(static_cast<std::int32_t>(key & 0xFFFFFFFF));
     int dirs_hit = 0;
+    bool hit[8] = {};
     double wsum = 0, zsum = 0, gxsum = 0, gysum = 0;
     // A cell that returned nothing is a gap in the ground (a puddle) only when ground encloses
     // it directly: where structure without ground (a berm, a wall) lies between it and the ground
     // in some direction, it is that structure's shadow (a berm's far side), not a hole.
     const Cell* here = cell_at(gx, gy);
     const bool empty = here == nullptr || here->pts.empty();
-    for (const auto& d : kDirs) {
+    for (int di = 0; di < 8; ++di) {
+      const auto& d = kDirs[di];
       for (int k = 1; k <= r; ++k) {
         const Cell* nb = cell_at(gx + d[0] * k, gy + d[1] * k);
         if (empty && nb != nullptr && !nb->pts.empty() && std::isnan(nb->gz)) break;
@@ -927,10 +930,33 @@ void MapBuilder::Impl::fill_holes() {
         gysum += w * nb->ggy;
         wsum += w;
         ++dirs_hit;
+        hit[di] = true;
         break;
       }
     }
     if (dirs_hit < 6) continue;
+    // Structure that runs on both ways along a line, with no ground within twice the radius
+    // either way (a berm or a wall along the road, a long row of barriers), is no object standing
+    // on the ground: six directions across and diagonally find ground beside a berm as they do
+    // around a rock, and its cells would take the surface of the road and of the floor behind it,
+    // and the road's edge would move to its back toe. A parked machine ends within that reach
+    // (8 m either way at the 4 m default: up to 16 m long). Not for cells that returned nothing:
+    // the shadow rule above decides those.
+    auto ground_within = [&](int di, int from, int to) {
+      for (int k = from; k <= to; ++k) {
+        const Cell* nb = cell_at(gx + kDirs[di][0] * k, gy + kDirs[di][1] * k);
+        if (nb != nullptr && !std::isnan(nb->gz) && nb->cls == static_cast<std::uint8_t>(core::CellClass::kGround)) {
+          return true;
+        }
+      }
+      return false;
+    };
+    bool runs_on = false;
+    for (int di = 0; di < 4 && !runs_on && !empty; ++di) {
+      runs_on = !hit[di] && !hit[di + 4] && !ground_within(di, r + 1, 2 * r) &&
+                !ground_within(di + 4, r + 1, 2 * r);
+    }
+    if (runs_on) continue;
     const auto z = static_cast<float>(zsum / wsum);
     const Cell* self = cell_at(gx, gy);
     if (self != nullptr && self->zlow < z - 0.3F) continue;  // a hole below the ground: leave it

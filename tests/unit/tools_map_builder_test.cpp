@@ -78,6 +78,7 @@ struct CellInfo {
   core::CellClass cls = core::CellClass::kUnknown;
   std::uint8_t flags = 0;
   float ground_z = std::numeric_limits<float>::quiet_NaN();  ///< NaN: no ground model
+  float ground_gx = 0, ground_gy = 0;                         ///< the ground plane's gradient
 };
 CellInfo cell(const std::unique_ptr<MapBuilder>& built, double x, double y) {
   const MapBuilder& b = *built;
@@ -90,7 +91,7 @@ CellInfo cell(const std::unique_ptr<MapBuilder>& built, double x, double y) {
   for (const core::MapTile& t : b.tiles()) {
     if (t.key.tx != tx || t.key.ty != ty) continue;
     const auto i = static_cast<std::size_t>((gy - ty * n) * n + (gx - tx * n));
-    return {static_cast<core::CellClass>(t.cell_class[i]), t.flags[i], t.ground_z[i]};
+    return {static_cast<core::CellClass>(t.cell_class[i]), t.flags[i], t.ground_z[i], t.ground_gx[i], t.ground_gy[i]};
   }
   return {};
 }
@@ -533,7 +534,13 @@ TEST(MapBuilder, TheRoadsLastRowAtAToeIsGroundWhenAllItsPointsAreLevel) {
   const auto b = build(pts, {0.0, 0.0, 3.0});
   for (const double y : {-6.25, -3.25, -1.25}) {
     EXPECT_EQ(cell(b, 20.25, y).cls, core::CellClass::kGround) << "road, y = " << y;
-    EXPECT_EQ(cell(b, 24.25, y).cls, core::CellClass::kGround) << "the last row, y = " << y;
+    const CellInfo last = cell(b, 24.25, y);
+    EXPECT_EQ(last.cls, core::CellClass::kGround) << "the last row, y = " << y;
+    // Its one point gives the height; its 3x3 plane takes in the wall and is no ground slope:
+    // the plane is level, as a fit's prior would make it (it had taken the wall's tilt).
+    EXPECT_NEAR(last.ground_gx, 0.0F, 0.01F) << "the last row, y = " << y;
+    EXPECT_NEAR(last.ground_gy, 0.0F, 0.01F) << "the last row, y = " << y;
+    EXPECT_NEAR(last.ground_z, 0.02F, 0.01F) << "the last row, y = " << y;
     EXPECT_NE(cell(b, 24.75, y).cls, core::CellClass::kGround) << "the wall, y = " << y;
   }
   for (const double y : {1.25, 3.25, 6.25}) {

@@ -749,7 +749,9 @@ void MapBuilder::Impl::layer(Cell& cl, float zbase) {
   cl.ground_count = static_cast<std::uint16_t>(std::min(ng, 65535));
   cl.gz = std::numeric_limits<float>::quiet_NaN();
   if (ng > 0) {
-    Eigen::Vector3d plane(zs / ng, cl.gxs, cl.gys);  // one point: its height, the surface slope
+    // One point (or a fit rejected below): its height, and the prior's gradient (level where the
+    // surface slope is no ground slope, as for a fit).
+    Eigen::Vector3d plane(zs / ng, cl.ground_slope ? cl.gxs : 0.0F, cl.ground_slope ? cl.gys : 0.0F);
     if (ng >= 2) {
       // Least squares with a prior on the gradient (BuildConfig): a weight of (point sigma /
       // gradient sigma)² on each gradient term's deviation from it. The prior is the surface

@@ -361,8 +361,9 @@ TEST(MapBuilder, ABermsFlatTopIsNotGroundButASetbackAtAWallsFootIs) {
 // it and up the crest: the 3x3 plane through a crest is level across it (both faces fall alike).
 // The crest joined the ground, at its own height, and so did the faces' upper cells (narrow_curves
 // seed 404: 51 berm cells, 0.3 m crests with rough faces). A crest falls by more than a step on
-// two opposite sides: never flat. Its cells keep no ground model: with the berm running on
-// along the road they are not interpolated from the floors either (fill_holes()).
+// two opposite sides: never flat. Its cells keep a ground model only as the floors' surface
+// interpolated under the berm (mixed), within 8 m of the low spot, where the floor reaches through
+// (fill_holes(): farther along, the berm runs on and is not filled).
 TEST(MapBuilder, ACrestIsNotGroundWhereTheFloorBehindALowBermReachesIt) {
   Pts pts;
   const float tan38 = std::tan(38.0F * 3.14159265F / 180.0F);
@@ -393,8 +394,8 @@ TEST(MapBuilder, ACrestIsNotGroundWhereTheFloorBehindALowBermReachesIt) {
 // (10 m by 4 m, 3 m high) stands on the road. Ground lies within the fill radius of both across
 // and diagonally, but along the berm it runs on for tens of metres: the berm is no hole to
 // interpolate under (narrow_curves: 0.9 m berms between the road and a floor at a wall's foot had
-// taken the floors' surface, and the road's edge moved to the berm's back toe). The box ends 5 m
-// from its centre, within twice the radius: the road goes on under it.
+// taken the floors' surface, mixed). The box ends 5 m from its centre, within twice the radius:
+// the road goes on under it.
 TEST(MapBuilder, ABermRunningOnIsNoHoleButAParkedTrucksFootprintIs) {
   Pts pts;
   const float tan38 = std::tan(38.0F * 3.14159265F / 180.0F);

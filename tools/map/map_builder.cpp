@@ -712,6 +712,8 @@ void MapBuilder::Impl::extend_ground() {
 }
 
 void MapBuilder::Impl::label_points() {
+  // The band widens by the surface's rise over a cell, a ground slope or not: narrowing it to
+  // ground slopes turned joined rows mixed (docs/map.md, "Where it goes wrong").
   for (Cell& cl : cells) {
     const float band = config.ground_band + config.cell * std::hypot(cl.gxs, cl.gys);
     for (std::uint32_t i : cl.pts) {
@@ -756,8 +758,9 @@ void MapBuilder::Impl::layer(Cell& cl, float zbase) {
       // Least squares with a prior on the gradient (BuildConfig): a weight of (point sigma /
       // gradient sigma)² on each gradient term's deviation from it. The prior is the surface
       // slope where that is a ground slope (a crest row flat by its floor side: the floor side's).
-      // A cell made ground although its 3x3 plane tilts past the limit (the row before a crest
-      // joined by extend_ground(), a ledge, a scrap) is level by those rules: prior level.
+      // A cell made ground although its 3x3 plane tilts past the limit (the road's last row at a
+      // toe or the row before a crest joined by extend_ground(), a ledge, a scrap) is level by
+      // those rules: prior level.
       const double w = std::pow(double{config.plane_point_sigma} / double{config.plane_gradient_sigma}, 2);
       a(1, 1) += w;
       a(2, 2) += w;
@@ -940,10 +943,13 @@ void MapBuilder::Impl::fill_holes() {
     // Structure that runs on both ways along a line, with no ground within twice the radius
     // either way (a berm or a wall along the road, a long row of barriers), is no object standing
     // on the ground: six directions across and diagonally find ground beside a berm as they do
-    // around a rock, and its cells would take the surface of the road and of the floor behind it,
-    // and the road's edge would move to its back toe. A parked machine ends within that reach
-    // (8 m either way at the 4 m default: up to 16 m long). Not for cells that returned nothing:
-    // the shadow rule above decides those.
+    // around a rock, and its cells would take the surface of the road and of the floor behind it
+    // (mixed), against which the live scan reads the berm's low points as ground. A parked
+    // machine ends within that reach (at the 4 m default 8 m along the axes, 11.3 m diagonally,
+    // when both its ends were seen). The four lines are the grid's: a berm more than about 14°
+    // off all of them meets ground within the reach and is filled as before, and so are the 8 m
+    // either side of a gap in a berm. Not for cells that returned nothing: the shadow rule above
+    // decides those.
     auto ground_within = [&](int di, int from, int to) {
       for (int k = from; k <= to; ++k) {
         const Cell* nb = cell_at(gx + kDirs[di][0] * k, gy + kDirs[di][1] * k);

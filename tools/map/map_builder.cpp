@@ -753,7 +753,8 @@ void MapBuilder::Impl::layer(Cell& cl, float zbase) {
   if (ng > 0) {
     // One point (or a fit rejected below): its height, and the prior's gradient (level where the
     // surface slope is no ground slope, as for a fit).
-    Eigen::Vector3d plane(zs / ng, cl.ground_slope ? cl.gxs : 0.0F, cl.ground_slope ? cl.gys : 0.0F);
+    const bool prior = cl.ground_slope;
+    Eigen::Vector3d plane(zs / ng, prior ? cl.gxs : 0.0F, prior ? cl.gys : 0.0F);
     if (ng >= 2) {
       // Least squares with a prior on the gradient (BuildConfig): a weight of (point sigma /
       // gradient sigma)² on each gradient term's deviation from it. The prior is the surface
@@ -902,6 +903,7 @@ void MapBuilder::Impl::fill_holes() {
     }
     frontier.swap(next);
   }
+  constexpr auto kGroundClass = static_cast<std::uint8_t>(core::CellClass::kGround);
   // Eight directions; kDirs[i] and kDirs[i + 4] are opposite.
   static constexpr int kDirs[8][2] = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
   struct Fill {
@@ -915,15 +917,13 @@ void MapBuilder::Impl::fill_holes() {
     const auto gx = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint64_t>(key) >> 32));
     const auto gy = static_cast<std::int64_t>(static_cast<std::int32_t>(key & 0xFFFFFFFF));
     int dirs_hit = 0;
-    bool hit[8] = {};
     double wsum = 0, zsum = 0, gxsum = 0, gysum = 0;
     // A cell that returned nothing is a gap in the ground (a puddle) only when ground encloses
     // it directly: where structure without ground (a berm, a wall) lies between it and the ground
     // in some direction, it is that structure's shadow (a berm's far side), not a hole.
     const Cell* here = cell_at(gx, gy);
     const bool empty = here == nullptr || here->pts.empty();
-    for (int di = 0; di < 8; ++di) {
-      const auto& d = kDirs[di];
+    for (const auto& d : kDirs) {
       for (int k = 1; k <= r; ++k) {
         const Cell* nb = cell_at(gx + d[0] * k, gy + d[1] * k);
         if (empty && nb != nullptr && !nb->pts.empty() && std::isnan(nb->gz)) break;
@@ -935,7 +935,6 @@ void MapBuilder::Impl::fill_holes() {
         gysum += w * nb->ggy;
         wsum += w;
         ++dirs_hit;
-        hit[di] = true;
         break;
       }
     }
@@ -950,24 +949,21 @@ void MapBuilder::Impl::fill_holes() {
     // off all of them meets ground within the reach and is filled as before, and so are the 8 m
     // either side of a gap in a berm. Not for cells that returned nothing: the shadow rule above
     // decides those.
-    auto ground_within = [&](int di, int from, int to) {
-      for (int k = from; k <= to; ++k) {
-        const Cell* nb = cell_at(gx + kDirs[di][0] * k, gy + kDirs[di][1] * k);
-        if (nb != nullptr && !std::isnan(nb->gz) && nb->cls == static_cast<std::uint8_t>(core::CellClass::kGround)) {
-          return true;
-        }
+    // A ground cell, as the search above takes it, 1..reach cells out along d.
+    auto ground_within = [&](const int (&d)[2], int reach) {
+      for (int k = 1; k <= reach; ++k) {
+        const Cell* nb = cell_at(gx + d[0] * k, gy + d[1] * k);
+        if (nb != nullptr && !std::isnan(nb->gz) && nb->cls == kGroundClass) return true;
       }
       return false;
     };
     bool runs_on = false;
-    for (int di = 0; di < 4 && !runs_on && !empty; ++di) {
-      runs_on = !hit[di] && !hit[di + 4] && !ground_within(di, r + 1, 2 * r) &&
-                !ground_within(di + 4, r + 1, 2 * r);
+    for (int i = 0; i < 4 && !runs_on && !empty; ++i) {
+      runs_on = !ground_within(kDirs[i], 2 * r) && !ground_within(kDirs[i + 4], 2 * r);
     }
     if (runs_on) continue;
     const auto z = static_cast<float>(zsum / wsum);
-    const Cell* self = cell_at(gx, gy);
-    if (self != nullptr && self->zlow < z - 0.3F) continue;  // a hole below the ground: leave it
+    if (here != nullptr && here->zlow < z - 0.3F) continue;  // a hole below the ground: leave it
     fills.push_back({gx, gy, z, static_cast<float>(gxsum / wsum), static_cast<float>(gysum / wsum)});
   }
   for (const Fill& fl : fills) {

@@ -7,6 +7,7 @@ pitseg_library(pitseg_tools
   SOURCES
     common/birdseye.cpp
     common/evaluate.cpp
+    common/obstacles.cpp
     common/export.cpp
     common/nav_loader.cpp
     common/nav_report.cpp

@@ -48,6 +48,7 @@ if(TARGET pitseg_tools)
   pitseg_test(pitseg_unit_tools
     SOURCES
       tools_eval_test.cpp
+      tools_obstacles_test.cpp
       tools_cli_test.cpp
     DEPS pitseg::pitseg_tools
     LABELS unit)

@@ -525,6 +525,8 @@ TEST(EvaluateFolders, RangesFromTheLidarPcap) {
     }
   }
   EXPECT_EQ(r.pooled.coverage().range_unknown, 0U);
+  // With the pcap's points and the truth's semantics, the obstacle table is scored.
+  EXPECT_TRUE(r.obstacles.scored);
   // The scene has every kind of point the rules know.
   const auto& all = r.pooled.pooled(Scope::kAll);
   EXPECT_GT(all.tp, 1000U);
@@ -546,6 +548,7 @@ TEST(EvaluateFolders, RangesFromTheLidarPcap) {
   }
   const EvalReport r2 = evaluate_folders(opts(dir / "pred", dir / "truth2", std::nullopt));
   EXPECT_EQ(r2.pooled.frames_with_range(), 2U);
+  EXPECT_FALSE(r2.obstacles.scored);  // no points without the pcap
   core::SegmentationMetrics expect2;
   for (const auto& f : frames) {
     ASSERT_EQ(expect2.accumulate(f.pred, f.truth, {}, f.range), core::AccumulateStatus::kOk);

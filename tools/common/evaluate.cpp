@@ -211,6 +211,9 @@ EvalReport evaluate_folders(const FolderEvalOptions& o) {
   if (o.lidar) report.sources.push_back("ranges      " + o.lidar->string());
 
   FrameScorer scorer(report);
+  ObstacleOptions obstacle_options = o.obstacles;
+  obstacle_options.is_obstacle = obstacle_classes(report.class_names);
+  ObstacleScorer obstacles(obstacle_options);
   std::vector<std::uint8_t> p_labels;
   std::vector<std::uint8_t> t_labels;
   std::vector<std::uint16_t> sem;
@@ -269,6 +272,9 @@ EvalReport evaluate_folders(const FolderEvalOptions& o) {
                       (t_labels[i] & 0x80U) != 0 ? 1 : 0, unsigned{p_labels[i]}, tc == 1 ? "FN" : "FP");
         errors << line;
       }
+    }
+    if (points != nullptr && !sem.empty() && points->size() == t_labels.size()) {
+      obstacles.score(pair.truth_frame, *points, t_labels, p_labels, sem, report.obstacles);
     }
     scorer.score(std::move(fr), p_labels, t_labels, sem,
                  r != nullptr ? std::span<const float>(*r) : std::span<const float>());
@@ -523,6 +529,47 @@ std::string frame_label(const FrameResult& f) {
   return frame_stem(f.truth_frame) + "/" + frame_stem(f.pred_frame);
 }
 
+void print_obstacles(std::FILE* out, const EvalReport& r, const PrintOptions& options) {
+  const ObstacleTally& t = r.obstacles;
+  if (!t.scored) return;
+  std::fprintf(out,
+               "\nobstacles: the truth's object points of a frame, one class, in touching 0.3 m voxels;\n"
+               "  10 returns or more. Judged from 0.3 m tall; held: more than half its points not ground\n");
+  std::fprintf(out, "  %-22s %8s %8s %7s %10s %9s %8s %8s\n", "class", "judged", "held", "held%", "points",
+               "n-gnd%", "lower", "held%");
+  auto row = [&](const std::string& name, const ObstacleClassTally& c) {
+    std::fprintf(out, "  %-22s %8llu %8llu %7s %10llu %9s %8llu %8s\n", name.c_str(), ull(c.judged), ull(c.held),
+                 share(c.held, c.judged).c_str(), ull(c.points), share(c.nonground, c.points).c_str(), ull(c.low),
+                 share(c.low_held, c.low).c_str());
+  };
+  for (std::size_t id = 0; id < core::kMaxSemanticIds; ++id) {
+    const ObstacleClassTally& c = t.by_class[id];
+    if (c.judged + c.low != 0) row(class_label(r, id), c);
+  }
+  row("all", t.total());
+  if (t.misses.empty()) {
+    std::fprintf(out, "  every judged obstacle held\n");
+    return;
+  }
+  std::vector<const ObstacleMiss*> worst;
+  for (const auto& m : t.misses) worst.push_back(&m);
+  std::stable_sort(worst.begin(), worst.end(), [](const ObstacleMiss* a, const ObstacleMiss* b) {
+    return a->nonground_share < b->nonground_share;
+  });
+  const std::size_t n = std::min<std::size_t>(std::max<std::size_t>(options.worst, 1), worst.size());
+  std::fprintf(out, "  %zu judged obstacle%s mostly ground; the %zu lowest shares:\n", t.misses.size(),
+               t.misses.size() == 1 ? "" : "s", n);
+  std::fprintf(out, "    %-8s %-18s %7s %7s %8s %8s  %s\n", "frame", "class", "points", "n-gnd%", "height", "range",
+               "at (lidar frame x y z)");
+  for (std::size_t k = 0; k < n; ++k) {
+    const ObstacleMiss& m = *worst[k];
+    std::fprintf(out, "    %-8s %-18s %7u %7s %7.2fm %7.1fm  %.1f %.1f %.1f\n", frame_stem(m.frame).c_str(),
+                 class_label(r, m.semantic).c_str(), m.points, pct(static_cast<double>(m.nonground_share)).c_str(),
+                 static_cast<double>(m.height_m), static_cast<double>(m.range_m), static_cast<double>(m.x),
+                 static_cast<double>(m.y), static_cast<double>(m.z));
+  }
+}
+
 }  // namespace
 
 void print_report(std::FILE* out, const EvalReport& r, const PrintOptions& options) {
@@ -585,6 +632,8 @@ void print_report(std::FILE* out, const EvalReport& r, const PrintOptions& optio
       }
     }
   }
+
+  print_obstacles(out, r, options);
 
   if (options.worst != 0 && r.frames.size() > 1) {
     std::vector<const FrameResult*> order;
@@ -791,7 +840,32 @@ void write_report_json(const fs::path& path, const EvalReport& r) {
     j += "]}";
     j += k + 1 < scopes.size() ? ",\n" : "\n";
   }
-  j += "  },\n  \"frames\": [";
+  j += "  },\n";
+  if (r.obstacles.scored) {
+    j += "  \"obstacles\": {\"min_points\": 10, \"min_height_m\": 0.3, \"classes\": [";
+    bool first = true;
+    for (std::size_t id = 0; id < core::kMaxSemanticIds; ++id) {
+      const ObstacleClassTally& oc = r.obstacles.by_class[id];
+      if (oc.judged + oc.low == 0) continue;
+      j += std::string(first ? "\n" : ",\n") + "    {\"id\":" + std::to_string(id) + ",\"name\":" +
+           json_str(class_name_plain(r, id)) + ",\"judged\":" + std::to_string(oc.judged) +
+           ",\"held\":" + std::to_string(oc.held) + ",\"points\":" + std::to_string(oc.points) +
+           ",\"nonground\":" + std::to_string(oc.nonground) + ",\"lower\":" + std::to_string(oc.low) +
+           ",\"lower_held\":" + std::to_string(oc.low_held) + "}";
+      first = false;
+    }
+    j += "],\n    \"misses\": [";
+    for (std::size_t k = 0; k < r.obstacles.misses.size(); ++k) {
+      const ObstacleMiss& m = r.obstacles.misses[k];
+      j += std::string(k ? ",\n" : "\n") + "      {\"frame\":" + std::to_string(m.frame) +
+           ",\"semantic\":" + std::to_string(m.semantic) + ",\"points\":" + std::to_string(m.points) +
+           ",\"nonground_share\":" + json_num(static_cast<double>(m.nonground_share)) +
+           ",\"height_m\":" + json_num(static_cast<double>(m.height_m)) +
+           ",\"range_m\":" + json_num(static_cast<double>(m.range_m)) + "}";
+    }
+    j += "]},\n";
+  }
+  j += "  \"frames\": [";
   for (std::size_t k = 0; k < r.frames.size(); ++k) {
     const FrameResult& f = r.frames[k];
     j += std::string(k ? ",\n" : "\n") + "    {\"truth_frame\":" + std::to_string(f.truth_frame) +

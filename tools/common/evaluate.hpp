@@ -12,6 +12,7 @@
 
 #include "common/kitti.hpp"
 #include "common/label_io.hpp"
+#include "common/obstacles.hpp"
 #include "pitseg/core/metrics.hpp"
 
 namespace pitseg::tools {
@@ -72,6 +73,8 @@ struct EvalReport {
   std::vector<FrameResult> frames;       ///< sorted by truth frame
   std::vector<std::string> class_names;  ///< semantic row -> name ("" when unnamed)
   FrameMatch match;                      ///< unmatched lists (pairs are in frames)
+  /// Obstacle-level scores; scored only where the frames' points (a pcap) and semantics are known.
+  ObstacleTally obstacles;
 };
 
 /// Label-folder form.
@@ -86,6 +89,9 @@ struct FolderEvalOptions {
   /// when `lidar` is given, the range (from `lidar` or the truth's .range files), truth class and
   /// semantic, inside the true road, the predicted label byte), to see where the errors are.
   std::filesystem::path errors_csv;
+  /// The obstacles' grouping and heights (ObstacleOptions::is_obstacle is set from the truth's
+  /// semantics.csv). Scored when `lidar` is given and the truth has .sem files.
+  ObstacleOptions obstacles;
 };
 
 /// Scores every matched frame. Throws std::runtime_error naming the file on any unreadable

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/evaluate.hpp"
+#include "pitseg/config/rig_yaml.hpp"
 #include "pitseg/commands.hpp"
 
 namespace pitseg::tools {
@@ -22,6 +23,7 @@ struct EvalOptions {
   std::string truth;
   std::string lidar;
   std::string recording;
+  std::string rig;
   std::string match = "number";
   double tolerance_ms = 5.0;
   std::uint16_t msop_port = 6699;
@@ -101,7 +103,20 @@ int run_eval(const EvalOptions& o) {
     fo.msop_port = o.msop_port;
     fo.difop_port = o.difop_port;
     fo.errors_csv = o.errors_csv;
+    // The obstacles' heights along the vehicle's up: the rig's mount (a pitched lidar sees a
+    // level truck's box as taller than it is).
+    std::string rig = o.rig;
+    if (rig.empty() && !o.recording.empty() && fs::exists(fs::path(o.recording) / "rig.yaml")) {
+      rig = (fs::path(o.recording) / "rig.yaml").string();
+    }
+    if (!rig.empty()) {
+      const Eigen::Matrix3d r = config::load_rig(rig).vehicle_from_lidar.linear();
+      fo.obstacles.up = {static_cast<float>(r(2, 0)), static_cast<float>(r(2, 1)), static_cast<float>(r(2, 2))};
+    }
     report = evaluate_folders(fo);
+    if (report.obstacles.scored && rig.empty()) {
+      std::printf("note: no rig (--rig, or rig.yaml in --recording): obstacle heights along the lidar's +z\n");
+    }
   }
 
   print_report(stdout, report, PrintOptions{o.worst});
@@ -148,7 +163,7 @@ void add_eval_command(CLI::App& app) {
       "eval",
       "Score predicted labels against ground truth: R_TP, R_FP, precision, F1, accuracy, "
       "(A) inside the true road and (B) over all valid points, per class, per range band, per "
-      "frame.\n"
+      "frame; with the pcap, per obstacle (most of each 0.3 m+ obstacle's points non-ground?).\n"
       "  pitseg eval --pred LABELS --truth TRUTH [--lidar lidar.pcap]\n"
       "  pitseg eval --pred LABELS --recording RUN        (truth RUN/truth, ranges "
       "RUN/lidar.pcap)\n"
@@ -159,7 +174,12 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--truth", o->truth, "ground-truth label folder");
   cmd->add_option("--recording", o->recording,
                   "recording folder: --truth defaults to RUN/truth, --lidar to RUN/lidar.pcap");
-  cmd->add_option("--lidar", o->lidar, "the recording's pcap: per-point ranges for the band tables")
+  cmd->add_option("--lidar", o->lidar,
+                  "the recording's pcap: per-point ranges for the band tables, points for the "
+                  "obstacle table")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--rig", o->rig,
+                  "rig.yaml: the lidar's mount, for the obstacles' heights (default: RUN/rig.yaml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--match", o->match, "pair frames by number or by first-packet time")
       ->capture_default_str();

@@ -810,6 +810,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     RuntimeCell& rc = u.tile->runtime[u.index];
     const float p = bg.update_rate;
     rc.z += p * u.d;
+    // The cap applies to the survey's variance too: the first update brings a rougher surveyed
+    // cell down to max_variance (capping only what updates add raised intersection_ramp seeds
+    // 303 / 404's in-road false positives by 261 / 139 and their obstacle misses 26 -> 33, 1 -> 3).
     rc.var = std::min((1.0F - p) * rc.var + p * u.d * u.d, bg.max_variance);
     u.tile->ground_z[u.index] = rc.z;  // the stored layers stay the truth for tools and tests
     u.tile->ground_var[u.index] = rc.var;
@@ -920,7 +923,9 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       };
       // Far off the map no block around holds ground: skip the (2 rmax + 1)² cells' search.
       const bool possible = map_at.ground_possible_near(x, y, rmax + 1);
-      for (int r = 1; possible && r <= rmax && !best.loaded(); ++r) {  // square rings, nearest first
+      // Square rings outwards; a ring's corners lie farther than the next ring's sides, so the
+      // search goes on while a ring can still hold a nearer cell than the best found.
+      for (int r = 1; possible && r <= rmax && r * r < best_d2; ++r) {
         for (int d = -r; d <= r; ++d) {
           consider(d, -r);
           consider(d, r);
@@ -937,7 +942,20 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const float dist = std::sqrt(static_cast<float>(best_d2)) * cell_size;
       const float sigma = std::sqrt(base_var + best.rt().var) + 0.05F * dist;
       const float d = z - best.ground_at(x, y);
-      const bool ground = d <= std::min(bg.k * sigma, bg.max_threshold) && d >= -bg.k_below * sigma;
+      const float above = std::min(bg.k * sigma, bg.max_threshold);
+      const bool ground = d <= above && d >= -bg.k_below * sigma;
+      // Obstacle marks and completion candidates as along the ray: a rock just past the map's
+      // edge leaves its body's stamp, and its low part joins it when more than obstacle_k σ up
+      // (this σ, with the distance's share: the measurement's own took road points beside
+      // obstacles, 97 more missed on narrow_curves seed 101).
+      const CellRef own = map_at.cell(x, y);
+      if (own.loaded()) {
+        if (!ground && d > 0.0F) {
+          mark_obstacle(own.rt(), s.frame_counter, d > above + bg.obstacle_margin);
+        } else if (ground && bg.obstacle_k > 0.0F && d > bg.obstacle_k * sigma) {
+          s.low_idx.push_back(i);
+        }
+      }
       label_off_map(i, ground);
     }
     complete_obstacles();
@@ -949,11 +967,14 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   auto continue_ground = [&](std::span<const std::uint32_t> idx) {
     if (!(config_.continue_sector_deg > 0.0F)) return;
     const float per_rad = 1.0F / (std::max(config_.continue_sector_deg, 0.05F) * static_cast<float>(kDeg));
-    const auto sectors = static_cast<std::size_t>(std::ceil(2.0F * std::numbers::pi_v<float> * per_rad)) + 1;
+    // Whole sectors round the circle (the last one partial where 360° is no multiple), so that
+    // the last and the first are neighbours across ±180°.
+    const auto sectors = static_cast<std::size_t>(std::ceil(2.0F * std::numbers::pi_v<float> * per_rad - 1e-3F));
     const float memory = std::max(config_.continue_memory, 0.5F);
     const float lookback = 2.0F * memory + 2.0F;  // ground before the first open point: the line's start
     auto sector_of = [&](float dx, float dy) {
-      return static_cast<std::size_t>((std::atan2(dy, dx) + std::numbers::pi_v<float>) * per_rad);
+      const auto k = static_cast<std::size_t>((std::atan2(dy, dx) + std::numbers::pi_v<float>) * per_rad);
+      return std::min(k, sectors - 1);  // +180° itself is the last sector's edge
     };
     // The open points' sectors, and in each the nearest open range.
     float r_open = std::numeric_limits<float>::infinity();
@@ -1010,7 +1031,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       if (!own.loaded()) return;
       if (!fits) {
         mark_obstacle(own.rt(), s.frame_counter, d > tol + bg.obstacle_margin);
-      } else if (low && d > 0.5F * tol) {
+      } else if (low && bg.obstacle_k > 0.0F && d > 0.5F * tol) {
         s.low_idx.push_back(i);
       }
     };

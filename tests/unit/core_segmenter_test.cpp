@@ -199,6 +199,57 @@ TEST(Segmenter, RoadBeyondTheMapEdgeIsExtrapolatedAlongTheLineOfSight) {
   EXPECT_EQ(filled.near_road_ground, on.near_road_ground);
 }
 
+// A box 1.5-3.5 m past the map's edge (the lidar pitched 2 degrees only): its points are judged
+// against the nearest mapped ground, whose threshold widens with the distance to it, so the box's
+// lower face reads ground there. Its body marks its cells, and that lower face joins it as on the
+// map (obstacle completion), while the road around it stays ground.
+TEST(Segmenter, AnObstacleJustPastTheMapsEdgeTakesItsLowPartAsOnTheMap) {
+  constexpr double kEdge = 45.0, kBox = 47.5;
+  Scene sc(20.0, kEdge, kBox, 2.0);
+  const Eigen::Isometry3d map_from_lidar = sc.true_vehicle * sc.rig.vehicle_from_lidar;
+  SegmenterConfig cfg;
+  cfg.fallback_min_uncovered = 2.0F;  // never the fallback: this is the nearest-ground extrapolation
+  cfg.continue_sector_deg = 0.0F;
+  cfg.extrapolate_ray_max = 0.0F;     // nor the line of sight (the box is within 4 m of the map)
+  struct Tally {
+    std::size_t box = 0, box_ground = 0, road = 0, road_ground = 0;
+  };
+  auto run = [&](const SegmenterConfig& c) {
+    PriorMap map(sc.meta, sc.store, all_tiles());
+    Segmenter seg(c, sc.rig, &map);
+    const FrameReport r = seg.segment(sc.frame.view(), sc.nav(sc.true_vehicle), sc.labels);
+    EXPECT_EQ(r.fallback, FallbackReason::kNone);
+    Tally t;
+    for (std::size_t i = 0; i < sc.truth.size(); ++i) {
+      if (sc.truth[i] == 0) continue;
+      const Eigen::Vector3d p =
+          map_from_lidar * Eigen::Vector3d(sc.frame.x()[i], sc.frame.y()[i], sc.frame.z()[i]);
+      const bool ground = label_class(sc.labels[i]) == LabelClass::kGround;
+      if (std::abs(p.x() - kBox) < 1.05 && std::abs(p.y()) < 1.05 && sc.truth[i] == 2) {
+        ++t.box;
+        t.box_ground += ground ? 1 : 0;
+      } else if (p.x() > kEdge && std::abs(p.x() - kBox) < 3.0 && std::abs(p.y()) < 3.0 &&
+                 sc.truth[i] == 1) {
+        ++t.road;
+        t.road_ground += ground ? 1 : 0;
+      }
+    }
+    return t;
+  };
+  SegmenterConfig no_completion = cfg;
+  no_completion.background.obstacle_k = 0.0F;
+  const Tally before = run(no_completion);
+  const Tally on = run(cfg);
+  ASSERT_GT(on.box, 50U);
+  ASSERT_GT(on.road, 100U);
+  // Without completion the lower face is ground (the wide threshold: 114 of 602 points); with
+  // it, the part more than obstacle_k σ up joins the box (81 left, the lowest).
+  EXPECT_GT(before.box_ground, 50U) << "of " << before.box;
+  EXPECT_LT(double(on.box_ground), 0.8 * double(before.box_ground)) << "of " << on.box << " box points";
+  // The road around the box keeps its labels.
+  EXPECT_EQ(on.road_ground, before.road_ground) << "of " << on.road;
+}
+
 // A frame partly off the map (the map ends 25 m ahead; most of the road the lidar sees is beyond
 // it): the fallback labels the points off the map, out to the ring that holds 99 % of them. Every
 // point it reaches gets the label a fallback over the whole range gives; the farthest few beyond

@@ -33,7 +33,7 @@ struct BackgroundConfig {
   float update_rate = 0.01F;     ///< p of the online update (eq. 11), per cell per frame
   float update_gate = 1.5F;      ///< only points within this many σ_eff update a cell
   bool frozen = false;           ///< true: the map is never updated online
-  float max_variance = 0.0016F;  ///< cap on an adapted cell variance, m² (σ 4 cm)
+  float max_variance = 0.0016F;  ///< cap on an updated cell's variance, m² (σ 4 cm); a rougher surveyed cell comes down to it at its first update
   /// Obstacle completion: a ground-labelled point more than this many σ_eff above the surface
   /// becomes non-ground when its cell or a neighbour holds an obstacle's body this frame: a point
   /// more than obstacle_margin above the threshold (the low part of a rock or a wheel sits next to

@@ -2,6 +2,7 @@
 // biased nav, and every fallback reason.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -1047,6 +1048,45 @@ TEST(Segmenter, GarbageCoordinatesAreInvalidPoints) {
   EXPECT_EQ(r.valid, valid - 3);
   for (const std::size_t i : bad) EXPECT_EQ(sc.labels[i], 0) << i;
   EXPECT_EQ(r.fallback, FallbackReason::kNone);
+
+  // Without a map the map-free fallback labels the frame. It is given the frame's valid flags,
+  // not the core's coordinate limits, so a point 20 km down reaches its patch; its floor (points
+  // far below the ground further in seed nothing) keeps it out of the plane, and every other
+  // label is as on the clean frame.
+  Scene clean;
+  Segmenter no_map(SegmenterConfig{}, clean.rig, nullptr);
+  const FrameReport rc = no_map.segment(clean.frame.view(), nav, clean.labels);
+  ASSERT_EQ(rc.fallback, FallbackReason::kNoMap);
+  // Garbage where the fallback's patches are: a near point far below the road.
+  std::size_t near = sc.frame.size();
+  for (std::size_t i = 0; i < sc.frame.size(); ++i) {
+    if (sc.frame.valid()[i] != 0 && std::find(bad.begin(), bad.end(), i) == bad.end() &&
+        std::hypot(sc.frame.x()[i], sc.frame.y()[i]) > 15.0F) {
+      near = i;
+      break;
+    }
+  }
+  ASSERT_LT(near, sc.frame.size());
+  // 20 km straight down in the vehicle's frame (the lidar is pitched 10°): levelled, it stays
+  // over its patch of the road.
+  const Eigen::Vector3d down = sc.rig.vehicle_from_lidar.linear().transpose() * Eigen::Vector3d(0, 0, -20'000.0);
+  sc.frame.x()[near] += static_cast<float>(down.x());
+  sc.frame.y()[near] += static_cast<float>(down.y());
+  sc.frame.z()[near] += static_cast<float>(down.z());
+  bad.push_back(near);
+  Segmenter no_map2(SegmenterConfig{}, sc.rig, nullptr);
+  const FrameReport rg = no_map2.segment(sc.frame.view(), nav, sc.labels);
+  ASSERT_EQ(rg.fallback, FallbackReason::kNoMap);
+  EXPECT_EQ(rg.valid, rc.valid - 4);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < sc.labels.size(); ++i) {
+    if (std::find(bad.begin(), bad.end(), i) != bad.end()) {
+      EXPECT_EQ(sc.labels[i], 0) << i;
+    } else if (sc.labels[i] != clean.labels[i]) {
+      ++differ;
+    }
+  }
+  EXPECT_EQ(differ, 0U);
 }
 
 }  // namespace

@@ -115,6 +115,28 @@ TEST(Obstacles, OneObjectsPointsLinkAcrossTouchingVoxelsButTwoClassesStayApart) 
   EXPECT_EQ(t.by_class[kRock].judged, 1U);
 }
 
+TEST(Obstacles, EveryReturnCountsWithNoMinimumAndFineVoxelsReachFar) {
+  // min_points 0: each obstacle is judged, and a voxel joined to another is no obstacle of its own.
+  Scene s;
+  for (int k = 0; k < 12; ++k) s.column(20.0F + 0.25F * static_cast<float>(k), 0.0F, -1.0F, 2.0F, 10, 0, kTruck);
+  ObstacleOptions o = options_with_classes();
+  o.min_points = 0;
+  ObstacleTally t;
+  ObstacleScorer(o).score(0, s.view(), s.truth, s.pred, s.sem, t);
+  EXPECT_EQ(t.by_class[kTruck].judged, 1U);
+  EXPECT_EQ(t.total().judged + t.total().low, 1U);
+  // 0.1 m voxels: two cones 6.5 km apart stay two (the voxel key's cells do not wrap).
+  Scene far;
+  far.column(10.0F, 0.0F, -1.8F, 0.7F, 20, 0, kCone);
+  far.column(10.0F + 6553.6F, 0.0F, -1.8F, 0.7F, 20, 0, kCone);
+  ObstacleOptions fine = options_with_classes();
+  fine.link_m = 0.1F;
+  ObstacleTally tf;
+  ObstacleScorer(fine).score(0, far.view(), far.truth, far.pred, far.sem, tf);
+  EXPECT_EQ(tf.by_class[kCone].judged, 1U);  // the far one lies beyond 3.2 km: not an obstacle seen
+  EXPECT_EQ(tf.options.link_m, 0.1F);
+}
+
 TEST(Obstacles, HeightIsAlongTheVehiclesUp) {
   // A flat slab 1 m long and 0.2 m tall, seen by a lidar pitched 10° down: in the lidar's own
   // frame its points span 0.2·cos 10° + 1.0·sin 10° = 0.37 m of z. Along the vehicle's up it is

@@ -532,13 +532,20 @@ std::string frame_label(const FrameResult& f) {
 void print_obstacles(std::FILE* out, const EvalReport& r, const PrintOptions& options) {
   const ObstacleTally& t = r.obstacles;
   if (!t.scored) return;
+  const ObstacleOptions& oo = t.options;
   std::fprintf(out,
-               "\nobstacles: the truth's object points of a frame, one class, in touching 0.3 m voxels;\n"
-               "  10 returns or more. Judged from 0.3 m tall; held: more than half its points not ground\n");
-  std::fprintf(out, "  %-22s %8s %8s %7s %10s %9s %8s %8s\n", "class", "judged", "held", "held%", "points",
-               "n-gnd%", "lower", "held%");
+               "\nobstacles: the truth's object points of a frame, one class, in touching %.2f m voxels;\n"
+               "  %u returns or more. Judged from %.2f m tall; held: more than half its points not ground\n",
+               static_cast<double>(oo.link_m), oo.min_points, static_cast<double>(oo.min_height_m));
+  if (std::find(oo.is_obstacle.begin(), oo.is_obstacle.end(), true) == oo.is_obstacle.end()) {
+    std::fprintf(out, "  no obstacle classes: semantics.csv names none of truck, shovel, light_vehicle, cone, "
+                      "barrier, rock, person\n");
+    return;
+  }
+  std::fprintf(out, "  %-22s %8s %8s %7s %10s %9s %8s %10s\n", "class", "judged", "held", "held%", "points",
+               "n-gnd%", "lower", "low held%");
   auto row = [&](const std::string& name, const ObstacleClassTally& c) {
-    std::fprintf(out, "  %-22s %8llu %8llu %7s %10llu %9s %8llu %8s\n", name.c_str(), ull(c.judged), ull(c.held),
+    std::fprintf(out, "  %-22s %8llu %8llu %7s %10llu %9s %8llu %10s\n", name.c_str(), ull(c.judged), ull(c.held),
                  share(c.held, c.judged).c_str(), ull(c.points), share(c.nonground, c.points).c_str(), ull(c.low),
                  share(c.low_held, c.low).c_str());
   };
@@ -547,6 +554,10 @@ void print_obstacles(std::FILE* out, const EvalReport& r, const PrintOptions& op
     if (c.judged + c.low != 0) row(class_label(r, id), c);
   }
   row("all", t.total());
+  if (t.total().judged == 0) {
+    std::fprintf(out, "  no obstacle judged\n");
+    return;
+  }
   if (t.misses.empty()) {
     std::fprintf(out, "  every judged obstacle held\n");
     return;
@@ -842,7 +853,10 @@ void write_report_json(const fs::path& path, const EvalReport& r) {
   }
   j += "  },\n";
   if (r.obstacles.scored) {
-    j += "  \"obstacles\": {\"min_points\": 10, \"min_height_m\": 0.3, \"classes\": [";
+    const ObstacleOptions& oo = r.obstacles.options;
+    j += "  \"obstacles\": {\"link_m\": " + json_num(static_cast<double>(oo.link_m)) +
+         ", \"min_points\": " + std::to_string(oo.min_points) +
+         ", \"min_height_m\": " + json_num(static_cast<double>(oo.min_height_m)) + ", \"classes\": [";
     bool first = true;
     for (std::size_t id = 0; id < core::kMaxSemanticIds; ++id) {
       const ObstacleClassTally& oc = r.obstacles.by_class[id];
@@ -858,10 +872,13 @@ void write_report_json(const fs::path& path, const EvalReport& r) {
     for (std::size_t k = 0; k < r.obstacles.misses.size(); ++k) {
       const ObstacleMiss& m = r.obstacles.misses[k];
       j += std::string(k ? ",\n" : "\n") + "      {\"frame\":" + std::to_string(m.frame) +
-           ",\"semantic\":" + std::to_string(m.semantic) + ",\"points\":" + std::to_string(m.points) +
+           ",\"semantic\":" + std::to_string(m.semantic) + ",\"name\":" + json_str(class_name_plain(r, m.semantic)) +
+           ",\"points\":" + std::to_string(m.points) +
            ",\"nonground_share\":" + json_num(static_cast<double>(m.nonground_share)) +
            ",\"height_m\":" + json_num(static_cast<double>(m.height_m)) +
-           ",\"range_m\":" + json_num(static_cast<double>(m.range_m)) + "}";
+           ",\"range_m\":" + json_num(static_cast<double>(m.range_m)) +
+           ",\"x\":" + json_num(static_cast<double>(m.x)) + ",\"y\":" + json_num(static_cast<double>(m.y)) +
+           ",\"z\":" + json_num(static_cast<double>(m.z)) + "}";
     }
     j += "]},\n";
   }

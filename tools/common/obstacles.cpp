@@ -42,9 +42,12 @@ void ObstacleScorer::score(std::uint64_t frame, const core::FrameView& points,
                            std::span<const std::uint8_t> truth, std::span<const std::uint8_t> pred,
                            std::span<const std::uint16_t> sem, ObstacleTally& out) {
   out.scored = true;
+  out.options = options_;
   const std::size_t n = std::min({points.size(), truth.size(), pred.size(), sem.size()});
   const float inv = 1.0F / options_.link_m;
-  constexpr float kReach = 9000.0F;  // well inside the 16-bit cells; a point beyond is no obstacle seen
+  // Within the 16-bit cells with room for the neighbours (9.6 km at 0.3 m); a point beyond is no
+  // obstacle seen.
+  const float reach = 32000.0F * options_.link_m;
   idx_.clear();
   voxel_of_.clear();
   voxels_.clear();
@@ -53,7 +56,7 @@ void ObstacleScorer::score(std::uint64_t frame, const core::FrameView& points,
   for (std::size_t i = 0; i < n; ++i) {
     if ((truth[i] & 0x03U) != 2 || sem[i] >= options_.is_obstacle.size() || !options_.is_obstacle[sem[i]]) continue;
     const float x = points.x[i], y = points.y[i], z = points.z[i];
-    if (!(std::abs(x) < kReach && std::abs(y) < kReach && std::abs(z) < kReach)) continue;  // also NaN
+    if (!(std::abs(x) < reach && std::abs(y) < reach && std::abs(z) < reach)) continue;  // also NaN
     const std::uint64_t key = pack(sem[i], static_cast<std::int32_t>(std::floor(x * inv)),
                                    static_cast<std::int32_t>(std::floor(y * inv)),
                                    static_cast<std::int32_t>(std::floor(z * inv)));
@@ -100,14 +103,14 @@ void ObstacleScorer::score(std::uint64_t frame, const core::FrameView& points,
     g.lo = std::min(g.lo, h);
     g.hi = std::max(g.hi, h);
     g.range = std::min(g.range, r);
-    g.sx += x;
-    g.sy += y;
-    g.sz += z;
+    g.sx += static_cast<double>(x);
+    g.sy += static_cast<double>(y);
+    g.sz += static_cast<double>(z);
     ++g.points;
     if ((pred[i] & 0x03U) != 1) ++g.nonground;
   }
   for (const Group& g : groups_) {
-    if (g.points < options_.min_points) continue;
+    if (g.points == 0 || g.points < options_.min_points) continue;  // 0: a voxel joined to another
     ObstacleClassTally& t = out.by_class[g.semantic];
     const bool held = 2 * std::uint64_t{g.nonground} > g.points;
     const float height = g.hi - g.lo;

@@ -67,6 +67,7 @@ struct ObstacleMiss {
 
 struct ObstacleTally {
   bool scored = false;  ///< at least one frame with points was scored
+  ObstacleOptions options;  ///< what the obstacles were grouped and judged with
   std::array<ObstacleClassTally, core::kMaxSemanticIds> by_class{};
   std::vector<ObstacleMiss> misses;  ///< every miss, in frame order
   [[nodiscard]] ObstacleClassTally total() const noexcept {

@@ -618,6 +618,13 @@ TEST(Segmenter, RoadBehindAnOccluderPastTheMapTakesTheGroundOfTheSectorsBeside) 
               "unclassified %zu); 0.3 m+ above the road: %zu points, ground %zu (without: %zu)\n",
               on.behind, on.behind_ground, on.behind_unclassified, without.behind_ground, without.behind_unclassified, on.high,
               on.high_ground, without.high_ground);
+  // Obstacle completion switched off (obstacle_k 0, and no feet): no stage joins a point to an
+  // obstacle, the walk past the map included.
+  SegmenterConfig no_completion = cfg;
+  no_completion.background.obstacle_k = 0.0F;
+  no_completion.background.foot_radius = 0.0F;
+  (void)run(no_completion, r);
+  EXPECT_EQ(r.completed, 0U);
 }
 
 // Segments the scene with cfg on a fresh map, then calls visit(i, p, ground) for every point with

@@ -125,7 +125,9 @@ TEST(Obstacles, EveryReturnCountsWithNoMinimumAndFineVoxelsReachFar) {
   ObstacleScorer(o).score(0, s.view(), s.truth, s.pred, s.sem, t);
   EXPECT_EQ(t.by_class[kTruck].judged, 1U);
   EXPECT_EQ(t.total().judged + t.total().low, 1U);
-  // 0.1 m voxels: two cones 6.5 km apart stay two (the voxel key's cells do not wrap).
+  // 0.1 m voxels: a cone 6.5 km out, where the 16-bit cells would wrap onto the near cone's, is
+  // beyond the reach (32,000 cells, 3.2 km) and left out. The count alone cannot tell that from
+  // the two merged into one obstacle (the wrap the reach prevents); the options are kept.
   Scene far;
   far.column(10.0F, 0.0F, -1.8F, 0.7F, 20, 0, kCone);
   far.column(10.0F + 6553.6F, 0.0F, -1.8F, 0.7F, 20, 0, kCone);

@@ -9,6 +9,7 @@
 
 #include "pitseg/core/deskew.hpp"
 #include "pitseg/core/labels.hpp"
+#include "pitseg/core/off_map_search.hpp"
 
 namespace pitseg::core {
 
@@ -823,6 +824,21 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // Points beyond the map's coverage (the survey's reach). A few: the nearest mapped ground,
   // extrapolated. Many: the map-free fallback (flagged 0x40), out to where nearly all of them
   // are; the farthest few beyond it are extrapolated like the few.
+  // An off-map point d above its continued surface, against that surface's threshold `above`
+  // (every path checks first that it is not far below). Over it, the point marks its cell (when
+  // loaded) as an obstacle's, strong when more than obstacle_margin over; within it and more than
+  // `low` up, it is a candidate for obstacle completion (low infinite: none). As on the map: a
+  // rock's low part fits the continued surface, but stands out from it next to the rock's
+  // clearly non-ground part.
+  auto stamp_off_map = [&](std::uint32_t i, float d, float above, float low) {
+    const CellRef own = map_at.cell(s.mx[i], s.my[i]);
+    if (!own.loaded()) return;
+    if (d > above) {
+      mark_obstacle(own.rt(), s.frame_counter, d > above + obstacle_margin);
+    } else if (d > low) {
+      s.low_idx.push_back(i);
+    }
+  };
   // An unclassified off-map point labelled from the map's edge (extrapolated or carried on).
   auto label_off_map = [&](std::uint32_t i, bool ground) {
     labels[i] = static_cast<std::uint8_t>(
@@ -897,48 +913,29 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const bool ground = d <= bg.k * sigma && d >= -std::min(bg.k_below * sigma, bg.max_threshold);
       // Obstacle completion off the map too (cells of loaded tiles hold the stamps): a rock's or
       // a berm's low part lies within the wide threshold of the continued surface, but stands out
-      // from it by the measurement's own σ next to the obstacle's clearly non-ground part.
-      const CellRef own = map_at.cell(x, y);
-      if (own.loaded()) {
-        if (!ground && d > 0.0F) {
-          mark_obstacle(own.rt(), s.frame_counter, d > bg.k * sigma + bg.obstacle_margin);
-        } else if (ground && bg.obstacle_k > 0.0F && d > bg.obstacle_k * std::sqrt(var - gs * gs)) {
-          s.low_idx.push_back(i);
-        }
-      }
+      // from it by the measurement's own σ (without the gap's share).
+      stamp_off_map(i, d, bg.k * sigma, obstacle_k * std::sqrt(var - gs * gs));
       label_off_map(i, ground);
     };
     for (std::uint32_t i : idx) {
       const float x = s.mx[i], y = s.my[i], z = s.mz[i];
-      CellRef best;
-      int best_d2 = rmax * rmax + 1;
-      auto consider = [&](int dx, int dy) {
-        const int d2 = dx * dx + dy * dy;
-        if (d2 >= best_d2) return;
-        const CellRef c = map_at.cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size);
-        if (c.has_ground()) {
-          best = c;
-          best_d2 = d2;
-        }
-      };
       // Far off the map no block around holds ground: skip the (2 rmax + 1)² cells' search.
-      const bool possible = map_at.ground_possible_near(x, y, rmax + 1);
-      // Square rings outwards; a ring's corners lie farther than the next ring's sides, so the
-      // search goes on while a ring can still hold a nearer cell than the best found.
-      for (int r = 1; possible && r <= rmax && r * r < best_d2; ++r) {
-        for (int d = -r; d <= r; ++d) {
-          consider(d, -r);
-          consider(d, r);
-        }
-        for (int d = -r + 1; d <= r - 1; ++d) {
-          consider(-r, d);
-          consider(r, d);
-        }
-      }
-      if (!best.loaded()) {
+      int bdx = 0, bdy = 0;
+      const int best_d2 =
+          map_at.ground_possible_near(x, y, rmax + 1)
+              ? nearest_in_rings(
+                    rmax,
+                    [&](int dx, int dy) {
+                      return map_at.cell(x + static_cast<float>(dx) * cell_size, y + static_cast<float>(dy) * cell_size)
+                          .has_ground();
+                    },
+                    bdx, bdy)
+              : 0;
+      if (best_d2 == 0) {
         if (ray_steps > 0) extrapolate_along_ray(i);
         continue;
       }
+      const CellRef best = map_at.cell(x + static_cast<float>(bdx) * cell_size, y + static_cast<float>(bdy) * cell_size);
       const float dist = std::sqrt(static_cast<float>(best_d2)) * cell_size;
       const float sigma = std::sqrt(base_var + best.rt().var) + 0.05F * dist;
       const float d = z - best.ground_at(x, y);
@@ -948,14 +945,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       // edge leaves its body's stamp, and its low part joins it when more than obstacle_k σ up
       // (this σ, with the distance's share: the measurement's own took road points beside
       // obstacles, 97 more missed on narrow_curves seed 101).
-      const CellRef own = map_at.cell(x, y);
-      if (own.loaded()) {
-        if (!ground && d > 0.0F) {
-          mark_obstacle(own.rt(), s.frame_counter, d > above + bg.obstacle_margin);
-        } else if (ground && bg.obstacle_k > 0.0F && d > bg.obstacle_k * sigma) {
-          s.low_idx.push_back(i);
-        }
-      }
+      stamp_off_map(i, d, above, obstacle_k * sigma);
       label_off_map(i, ground);
     }
     complete_obstacles();
@@ -966,25 +956,18 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
   // (SegmenterConfig's continue_* fields). Labels only the unclassified ones.
   auto continue_ground = [&](std::span<const std::uint32_t> idx) {
     if (!(config_.continue_sector_deg > 0.0F)) return;
-    const float per_rad = 1.0F / (std::max(config_.continue_sector_deg, 0.05F) * static_cast<float>(kDeg));
-    // Whole sectors round the circle (the last one partial where 360° is no multiple), so that
-    // the last and the first are neighbours across ±180°.
-    const auto sectors = static_cast<std::size_t>(std::ceil(2.0F * std::numbers::pi_v<float> * per_rad - 1e-3F));
+    const AzimuthSectors sectors(config_.continue_sector_deg);  // at most kMaxSectors (0.05° wide)
+    const float per_rad = sectors.per_rad();
     const float memory = std::max(config_.continue_memory, 0.5F);
     const float lookback = 2.0F * memory + 2.0F;  // ground before the first open point: the line's start
-    auto sector_of = [&](float dx, float dy) {
-      const auto k = static_cast<std::size_t>((std::atan2(dy, dx) + std::numbers::pi_v<float>) * per_rad);
-      return std::min(k, sectors - 1);  // +180° itself is the last sector's edge
-    };
     // The open points' sectors, and in each the nearest open range.
     float r_open = std::numeric_limits<float>::infinity();
-    std::fill_n(s.sector_open.begin(), std::min(sectors, s.sector_open.size()), std::numeric_limits<float>::infinity());
+    std::fill_n(s.sector_open.begin(), sectors.count(), std::numeric_limits<float>::infinity());
     for (std::uint32_t i : idx) {
       if (label_class(labels[i]) != LabelClass::kUnclassified) continue;
       const float dx = s.mx[i] - sx, dy = s.my[i] - sy;
       const float r = std::sqrt(dx * dx + dy * dy);
-      const std::size_t sec = sector_of(dx, dy);
-      if (sec >= s.sector_open.size()) continue;
+      const std::size_t sec = sectors.of(dx, dy);
       s.sector_open[sec] = std::min(s.sector_open[sec], r);
       r_open = std::min(r_open, r);
       s.walk_open[i] = 1;
@@ -993,14 +976,11 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     // Ground points are walked in the sectors beside open ones too: the lateral pass reads them.
     const float lateral_rad = std::max(config_.continue_lateral_deg, 0.0F) * static_cast<float>(kDeg);
     const auto reach = static_cast<std::ptrdiff_t>(std::floor(lateral_rad * per_rad));
-    const auto nsec = static_cast<std::ptrdiff_t>(std::min(sectors, s.sector_open.size()));
-    for (std::ptrdiff_t c = 0; c < nsec; ++c) {
-      float near = s.sector_open[static_cast<std::size_t>(c)];
-      for (std::ptrdiff_t k = -reach; k <= reach; ++k) {
-        const std::ptrdiff_t o = ((c + k) % nsec + nsec) % nsec;  // the sectors wrap around at ±180°
-        near = std::min(near, s.sector_open[static_cast<std::size_t>(o)]);
-      }
-      s.sector_near[static_cast<std::size_t>(c)] = near;
+    const std::size_t nsec = sectors.count();
+    for (std::size_t c = 0; c < nsec; ++c) {
+      float near = s.sector_open[c];
+      for (std::ptrdiff_t k = -reach; k <= reach; ++k) near = std::min(near, s.sector_open[sectors.step(c, k)]);
+      s.sector_near[c] = near;
     }
     s.walk.clear();
     for (std::size_t j = 0; j < n; ++j) {
@@ -1009,8 +989,7 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       const float dx = s.mx[i] - sx, dy = s.my[i] - sy;
       const float r = std::sqrt(dx * dx + dy * dy);
       if (r < r_open - lookback) continue;
-      const std::size_t sec = sector_of(dx, dy);
-      if (sec >= s.sector_open.size()) continue;
+      const std::size_t sec = sectors.of(dx, dy);
       if (r < (s.walk_open[i] != 0 ? s.sector_open[sec] : s.sector_near[sec]) - lookback) continue;
       std::uint32_t rbits = 0;  // r >= 0: its bits order as its value does
       std::memcpy(&rbits, &r, sizeof rbits);
@@ -1022,18 +1001,10 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
     const float tol0 = config_.continue_tolerance, tol_per_m = config_.continue_grade_change;
     const float max_grade = config_.fallback.max_grade;
     // An open point d above the surface (not more than 2 tol below it): ground within tol, else
-    // non-ground. Obstacle completion as on the map: a rock's low part fits the surface, but
-    // stands out from it next to the rock's clearly non-ground part (low: listed as a candidate).
+    // non-ground; a candidate for completion more than tol / 2 up (low: the walk's own call).
     auto label_walked = [&](std::uint32_t i, float d, float tol, bool low) {
-      const bool fits = d <= tol;
-      label_off_map(i, fits);
-      const CellRef own = map_at.cell(s.mx[i], s.my[i]);
-      if (!own.loaded()) return;
-      if (!fits) {
-        mark_obstacle(own.rt(), s.frame_counter, d > tol + bg.obstacle_margin);
-      } else if (low && bg.obstacle_k > 0.0F && d > 0.5F * tol) {
-        s.low_idx.push_back(i);
-      }
+      label_off_map(i, d <= tol);
+      stamp_off_map(i, d, tol, low && std::isfinite(obstacle_k) ? 0.5F * tol : kOff);
     };
     auto walk_sectors = [&] {
       for (std::size_t b = 0; b < s.walk.size();) {
@@ -1114,12 +1085,12 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
       s.lateral.clear();
       for (const Impl::WalkPoint& w : s.walk) {
         if (label_class(labels[w.i]) != LabelClass::kUnclassified) continue;
-        const auto sec = static_cast<std::ptrdiff_t>(w.key >> 32U);
+        const std::size_t sec = w.key >> 32U;
         double zsum = 0.0, sd = 0.0;
         int cnt = 0;
         for (std::ptrdiff_t k = -reach; k <= reach; ++k) {
           if (k == 0) continue;
-          const auto o = static_cast<std::size_t>(((sec + k) % nsec + nsec) % nsec);
+          const std::size_t o = sectors.step(sec, k);
           const auto first = s.walk.begin() + s.sector_begin[o], last = s.walk.begin() + s.sector_end[o];
           const auto at = std::lower_bound(first, last, w.r,
                                            [](const Impl::WalkPoint& a, float r) { return a.r < r; });

@@ -10,6 +10,7 @@ pitseg_test(pitseg_unit_core
   SOURCES
     core_pose_test.cpp
     core_metrics_test.cpp
+    core_off_map_search_test.cpp
     config_rig_test.cpp
     config_map_test.cpp
   DEPS pitseg::pitseg_core pitseg::pitseg_config

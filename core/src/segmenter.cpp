@@ -354,7 +354,18 @@ FrameReport Segmenter::segment(const FrameView& f, const PoseBuffer& poses,
                                                         : FallbackReason::kNoNav,
                            nullptr);
   }
-  if (static_cast<int>(q.fix) < static_cast<int>(config_.min_fix)) {
+  // The fix over the whole frame: its first and last points are deskewed with the poses there,
+  // and a frame whose end reaches into a worse fix (a single-point solution metres off) smears
+  // its points towards it though the fix at the reference time is good.
+  NavFix worst_fix = q.fix;
+  if (f.meta != nullptr && f.meta->last_point_utc_us > f.meta->stamp_utc_us) {
+    for (const std::int64_t t : {f.meta->stamp_utc_us, f.meta->last_point_utc_us}) {
+      const PoseQuery e = poses.at(t);
+      if (e.ok() && static_cast<int>(e.fix) < static_cast<int>(worst_fix)) worst_fix = e.fix;
+    }
+  }
+  if (static_cast<int>(worst_fix) < static_cast<int>(config_.min_fix)) {
+    rep.fix = worst_fix;
     return finish_fallback(FallbackReason::kNavQuality, &q);
   }
   if (s.map == nullptr) return finish_fallback(FallbackReason::kNoMap, &q);

@@ -435,6 +435,39 @@ TEST(Segmenter, AStarvedRegistrationCarriesTheLastCorrectionForAWhile) {
   }
 }
 
+// The nav turns to a single-point fix 150 ms after the frame's stamp. The fix at the reference
+// time (stamp + 50 ms) is good either way; a frame whose last point falls after the last good
+// sample was deskewed towards the bad one (perturbed_nav: 3,000-4,000 road points missed in such
+// a frame) and falls back, one whose points all lie before it is kept.
+TEST(Segmenter, AFrameWhoseEndReachesAWorseFixFallsBack) {
+  Scene sc;
+  PoseBuffer nav;
+  for (int k = -4; k <= 8; ++k) {
+    PoseSample s = test::sample_at(sc.true_vehicle, kT + k * 50'000);
+    s.fix = k >= 3 ? NavFix::kSingle : NavFix::kRtkFixed;
+    nav.push(s);
+  }
+  PriorMap map(sc.meta, sc.store, all_tiles());
+  Segmenter seg(SegmenterConfig{}, sc.rig, &map);
+  sc.frame.meta.last_point_utc_us = kT + 99'000;
+  const FrameReport before = seg.segment(sc.frame.view(), nav, sc.labels);
+  EXPECT_EQ(before.fallback, FallbackReason::kNone);
+  EXPECT_EQ(before.fix, NavFix::kRtkFixed);
+  sc.frame.meta.last_point_utc_us = kT + 120'000;
+  const FrameReport after = seg.segment(sc.frame.view(), nav, sc.labels);
+  EXPECT_EQ(after.fallback, FallbackReason::kNavQuality);
+  EXPECT_EQ(after.fix, NavFix::kSingle);
+  // The same from the frame's start: the nav was single up to the stamp, good from 50 ms after it.
+  PoseBuffer recovering;
+  for (int k = -4; k <= 8; ++k) {
+    PoseSample s = test::sample_at(sc.true_vehicle, kT + k * 50'000);
+    s.fix = k <= 0 ? NavFix::kSingle : NavFix::kRtkFixed;
+    recovering.push(s);
+  }
+  sc.frame.meta.last_point_utc_us = kT + 99'000;
+  EXPECT_EQ(seg.segment(sc.frame.view(), recovering, sc.labels).fallback, FallbackReason::kNavQuality);
+}
+
 TEST(Segmenter, FallbackReasons) {
   Scene sc;
   PriorMap map(sc.meta, sc.store, all_tiles());

@@ -550,6 +550,40 @@ TEST(MapBuilder, TheRoadsLastRowAtAToeIsGroundWhenAllItsPointsAreLevel) {
   EXPECT_GE(b->stats().cells_toe, 14U);
 }
 
+// A berm runs along the road, its toe in the middle of a cell row: those cells hold the road's
+// edge and the face's foot. They take a ground layer at the road's level (mixed), so the live
+// scan's road edge there is judged against the ground; the face beyond stays non-ground. A rock
+// of the same face standing on the road is no terrain: its cells get no ground layer.
+TEST(MapBuilder, AToesCellTakesAGroundLayerAtABermButNotAtARock) {
+  auto face = [](float x0) {
+    return [x0](float x, float) {
+      if (x < x0) return 0.0F;                                   // road
+      if (x < x0 + 1.5F) return x - x0;                          // face, 45°
+      return x < x0 + 2.5F ? 1.5F : kNaN;                        // crest; its far side unseen
+    };
+  };
+  Pts pts;
+  surface(pts, 10.0F, 30.0F, -15.0F, 15.0F, 0.1F, face(24.2F));
+  const auto b = build(pts, {0.0, 0.0, 3.0});
+  for (const double y : {-10.25, -2.25, 5.25, 11.25}) {
+    EXPECT_EQ(cell(b, 23.75, y).cls, core::CellClass::kGround) << "road, y = " << y;
+    const CellInfo toe = cell(b, 24.25, y);
+    EXPECT_EQ(toe.cls, core::CellClass::kMixed) << "the toe's cell, y = " << y;
+    EXPECT_NEAR(toe.ground_z, 0.0F, 0.03F) << "its ground at the road's level, y = " << y;
+    EXPECT_NEAR(toe.ground_gx, 0.0F, 0.01F) << "level (its 3x3 plane took in the face), y = " << y;
+    EXPECT_EQ(cell(b, 24.75, y).cls, core::CellClass::kNonGround) << "the face, y = " << y;
+  }
+  EXPECT_GE(b->stats().cells_toe_layer, 50U);  // 60 cells along the berm, less its ends
+
+  // The same face as a 5 m rock on the road (seen from the front only): no ground layer.
+  Pts rock;
+  surface(rock, 10.0F, 30.0F, -15.0F, 15.0F, 0.1F, [&](float x, float y) {
+    return std::abs(y) < 2.5F && x >= 24.25F && x < 26.75F ? face(24.25F)(x, y) : 0.0F;
+  });
+  const auto r = build(rock, {0.0, 0.0, 3.0});
+  EXPECT_EQ(r->stats().cells_toe_layer, 0U);
+}
+
 // The survey's far end: the road ahead seen in one point per cell, a strip three cells wide
 // beside a wall, 6 m beyond the ground the survey saw densely (narrow_curves seed 101: 11 such
 // cells, and the live drive's road points there all read non-ground, as the map said). Too small

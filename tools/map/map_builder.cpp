@@ -28,6 +28,11 @@ constexpr int kRidgeCells = 3;
 // A face falls away steeper than this (rise over run; 1 = 45°): steeper than a berm's dumped flank
 // or a rough floor's swell, as a bench's face or a cut is.
 constexpr double kFaceGrade = 1.0;
+// A cell at a toe takes a ground layer (toe_layers()) from this many points within the ground
+// band of its lowest, when the terrain rising beside it belongs to non-ground structure whose
+// extent reaches this far (m): a berm or a wall along the road, not a rock or a parked machine.
+constexpr std::size_t kToeMinPoints = 3;
+constexpr float kToeStructureExtent = 20.0F;
 
 std::int64_t floor_div(double v, double step) { return static_cast<std::int64_t>(std::floor(v / step)); }
 
@@ -79,6 +84,7 @@ struct Cell {
   bool ground_slope = false;  // gxs, gys are a ground slope: the 3x3 plane or the floor side's was flat, or fill_holes() interpolated it
   bool floor_side = false;    // flat by its floor side (slopes()): a crest row whose 3x3 plane took in the face
   bool ledge = false;      // ground of a ledge (ledges()): no road edge, no way onto it from the road
+  bool toe_layer = false;  // a toe's cell given a ground layer (toe_layers()): no road edge of its own
   bool trajectory = false;
   int region = -1;
   bool ground_region = false;
@@ -143,6 +149,7 @@ struct MapBuilder::Impl {
   void regions();
   void ledges();
   void extend_ground();
+  void toe_layers();
   void label_points();
   void cell_layers();
   void layer(Cell& cl, float zbase);
@@ -711,11 +718,82 @@ void MapBuilder::Impl::extend_ground() {
   }
 }
 
+void MapBuilder::Impl::toe_layers() {
+  // The cell at a berm's or a wall's toe holds the road's edge and the face's foot both: its
+  // lowest points lie level with the ground beside it, the rest climb the face. Non-ground as a
+  // whole, it read the live scan's road edge there (truth ground) as non-ground: 15-70 % of the
+  // in-road missed ground on narrow_curves and switchback_dust. It takes a ground layer: its
+  // points within the ground band of its lowest are ground (level: the 3x3 plane tilts with the
+  // face), the rest non-ground, and layer() makes it mixed. Only at terrain: the rising cells
+  // beside it must belong to structure that runs on (kToeStructureExtent). At an object standing
+  // on the ground (a rock, a parked machine) the cell stays non-ground, so the live scan does not
+  // judge the object's low part against the road.
+  std::vector<int> comp(cells.size(), -1);
+  std::vector<float> extent;  // per component of non-ground cells: its bounding box's longer side, m
+  std::vector<std::uint32_t> stack, members;
+  for (std::uint32_t start = 0; start < cells.size(); ++start) {
+    if (cells[start].ground_region || comp[start] >= 0) continue;
+    const int id = static_cast<int>(extent.size());
+    grow(
+        start, id, 1, [&](std::uint32_t k) -> int& { return comp[k]; },
+        [](const Cell&, const Cell& nb, int, int) { return !nb.ground_region; }, stack, members);
+    std::int64_t x0 = cells[start].gx, x1 = x0, y0 = cells[start].gy, y1 = y0;
+    for (std::uint32_t k : members) {
+      x0 = std::min(x0, cells[k].gx);
+      x1 = std::max(x1, cells[k].gx);
+      y0 = std::min(y0, cells[k].gy);
+      y1 = std::max(y1, cells[k].gy);
+    }
+    extent.push_back(config.cell * static_cast<float>(std::max(x1 - x0, y1 - y0) + 1));
+  }
+  std::vector<std::uint32_t> toes;
+  for (std::uint32_t k = 0; k < cells.size(); ++k) {
+    const Cell& cl = cells[k];
+    if (cl.ground_region || cl.pts.empty() || cl.zhigh - cl.zlow <= config.ground_band) continue;
+    // A ground layer of a few points, not one stray return low in a face.
+    std::size_t low = 0;
+    for (std::uint32_t i : cl.pts) low += points[i].z <= cl.zlow + config.ground_band ? 1U : 0U;
+    if (low < kToeMinPoints) continue;
+    // Level with two ground cells beside it or more (as the toe rows of extend_ground()).
+    int level = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const Cell* nb = cell_at(cl.gx + dx, cl.gy + dy);
+        level += nb != nullptr && nb->ground_region && std::abs(nb->zlow - cl.zlow) <= config.ground_band ? 1 : 0;
+      }
+    }
+    if (level < 2) continue;
+    // Terrain rises within two cells, none falls (a crest), and what rises runs on.
+    bool rises = false, falls = false;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        auto it = cell_index.find(cell_key(cl.gx + dx, cl.gy + dy));
+        if (it == cell_index.end()) continue;
+        const Cell& nb = cells[it->second];
+        falls = falls || nb.zlow < cl.zlow - config.max_step;
+        rises = rises || (nb.zlow > cl.zlow + config.max_step && comp[it->second] >= 0 &&
+                          extent[static_cast<std::size_t>(comp[it->second])] >= kToeStructureExtent);
+      }
+    }
+    if (rises && !falls) toes.push_back(k);
+  }
+  for (std::uint32_t k : toes) {
+    Cell& cl = cells[k];
+    cl.ground_region = true;
+    cl.floor_side = false;
+    cl.ground_slope = false;  // level: its 3x3 plane took in the face
+    cl.gxs = cl.gys = 0.0F;
+    cl.toe_layer = true;
+    ++stats.cells_toe_layer;
+  }
+}
+
 void MapBuilder::Impl::label_points() {
   // The band widens by the surface's rise over a cell, a ground slope or not: narrowing it to
   // ground slopes turned joined rows mixed (docs/map.md, "Where it goes wrong").
   for (Cell& cl : cells) {
-    const float band = config.ground_band + config.cell * std::hypot(cl.gxs, cl.gys);
+    // A toe's ground layer: half the band (the face's foot rises through the rest of it).
+    const float band = cl.toe_layer ? 0.5F * config.ground_band : config.ground_band + config.cell * std::hypot(cl.gxs, cl.gys);
     for (std::uint32_t i : cl.pts) {
       points[i].label = (cl.ground_region && points[i].z <= cl.zlow + band) ? kGround : kNonGround;
     }
@@ -825,7 +903,7 @@ void MapBuilder::Impl::boundaries() {
   // boundary points they would cut into the ROI's fill and give registration's stage 2 cells
   // the road never sees closely.
   for (Cell& cl : cells) {
-    if (std::isnan(cl.gz) || cl.ledge) continue;
+    if (std::isnan(cl.gz) || cl.ledge || cl.toe_layer) continue;
     bool edge = false, drop = false;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
@@ -848,7 +926,7 @@ void MapBuilder::Impl::boundaries() {
   // only: next to an existing boundary cell it would thicken the line).
   std::vector<Cell*> extra;
   for (Cell& cl : cells) {
-    if (std::isnan(cl.gz) || cl.ledge || (cl.flags & core::kCellBoundary) != 0) continue;
+    if (std::isnan(cl.gz) || cl.ledge || cl.toe_layer || (cl.flags & core::kCellBoundary) != 0) continue;
     bool next_to_boundary = false, rise_beyond = false;
     for (int dy = -2; dy <= 2 && !next_to_boundary; ++dy) {
       for (int dx = -2; dx <= 2; ++dx) {
@@ -1137,6 +1215,7 @@ void MapBuilder::finish() {
   s.regions();
   s.ledges();
   s.extend_ground();
+  s.toe_layers();
   s.label_points();
   s.cell_layers();
   s.boundaries();

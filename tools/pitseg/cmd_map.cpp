@@ -174,14 +174,14 @@ int run_build(const BuildOptions& o) {
   std::printf("  voxels %llu (%llu transient removed)\n", static_cast<unsigned long long>(st.voxels),
               static_cast<unsigned long long>(st.voxels_transient));
   std::printf("  cells ground %llu, non-ground %llu, mixed %llu, interpolated %llu, boundary %llu; ledges %llu, "
-              "refilled %llu, far scraps %llu, crest rows %llu joined + %llu flat by their floor side, toe rows %llu; "
+              "refilled %llu, far scraps %llu, crest rows %llu joined + %llu flat by their floor side, toe rows %llu + %llu with a ground layer; "
               "undecided (left unknown) %llu\n",
               static_cast<unsigned long long>(st.cells_ground), static_cast<unsigned long long>(st.cells_nonground),
               static_cast<unsigned long long>(st.cells_mixed), static_cast<unsigned long long>(st.cells_interpolated),
               static_cast<unsigned long long>(st.cells_boundary), static_cast<unsigned long long>(st.ledges),
               static_cast<unsigned long long>(st.cells_refilled), static_cast<unsigned long long>(st.cells_scraps),
               static_cast<unsigned long long>(st.cells_crest), static_cast<unsigned long long>(st.cells_floor_side),
-              static_cast<unsigned long long>(st.cells_toe),
+              static_cast<unsigned long long>(st.cells_toe), static_cast<unsigned long long>(st.cells_toe_layer),
               static_cast<unsigned long long>(st.cells_undecided));
   std::printf("  tiles %llu; times: accumulate %.1f s, label %.1f s, write %.1f s\n",
               static_cast<unsigned long long>(st.tiles), secs(t0, t1), secs(t1, t2), secs(t2, t3));

@@ -550,20 +550,21 @@ TEST(MapBuilder, TheRoadsLastRowAtAToeIsGroundWhenAllItsPointsAreLevel) {
   EXPECT_GE(b->stats().cells_toe, 14U);
 }
 
-// A berm runs along the road, its toe in the middle of a cell row: those cells hold the road's
+// A wall runs along the road, its toe in the middle of a cell row: those cells hold the road's
 // edge and the face's foot. They take a ground layer at the road's level (mixed), so the live
-// scan's road edge there is judged against the ground; the face beyond stays non-ground. A rock
-// of the same face standing on the road is no terrain: its cells get no ground layer.
-TEST(MapBuilder, AToesCellTakesAGroundLayerAtABermButNotAtARock) {
-  auto face = [](float x0) {
-    return [x0](float x, float) {
+// scan's road edge there is judged against the ground; the face beyond stays non-ground. Not at a
+// berm (45°, a dumped flank), whose foot the live scan would read as ground; not at a rock with the
+// wall's face standing on the road (no terrain).
+TEST(MapBuilder, AToesCellTakesAGroundLayerAtAWallButNotAtABermOrARock) {
+  auto face = [](float x0, float grade) {
+    return [x0, grade](float x, float) {
       if (x < x0) return 0.0F;                                   // road
-      if (x < x0 + 1.5F) return x - x0;                          // face, 45°
-      return x < x0 + 2.5F ? 1.5F : kNaN;                        // crest; its far side unseen
+      if (x < x0 + 2.0F / grade) return grade * (x - x0);        // face, 2 m tall
+      return x < x0 + 2.0F / grade + 1.0F ? 2.0F : kNaN;         // crest; its far side unseen
     };
   };
   Pts pts;
-  surface(pts, 10.0F, 30.0F, -15.0F, 15.0F, 0.1F, face(24.2F));
+  surface(pts, 10.0F, 30.0F, -15.0F, 15.0F, 0.1F, face(24.2F, 2.75F));  // 70°
   const auto b = build(pts, {0.0, 0.0, 3.0});
   for (const double y : {-10.25, -2.25, 5.25, 11.25}) {
     EXPECT_EQ(cell(b, 23.75, y).cls, core::CellClass::kGround) << "road, y = " << y;
@@ -573,15 +574,18 @@ TEST(MapBuilder, AToesCellTakesAGroundLayerAtABermButNotAtARock) {
     EXPECT_NEAR(toe.ground_gx, 0.0F, 0.01F) << "level (its 3x3 plane took in the face), y = " << y;
     EXPECT_EQ(cell(b, 24.75, y).cls, core::CellClass::kNonGround) << "the face, y = " << y;
   }
-  EXPECT_GE(b->stats().cells_toe_layer, 50U);  // 60 cells along the berm, less its ends
+  EXPECT_GE(b->stats().cells_toe_layer, 50U);  // 60 cells along the wall, less its ends
 
-  // The same face as a 5 m rock on the road (seen from the front only): no ground layer.
+  Pts berm;
+  surface(berm, 10.0F, 30.0F, -15.0F, 15.0F, 0.1F, face(24.2F, 1.0F));  // 45°
+  EXPECT_EQ(build(berm, {0.0, 0.0, 3.0})->stats().cells_toe_layer, 0U);
+
+  // The wall's face as a 5 m rock on the road (seen from the front only).
   Pts rock;
   surface(rock, 10.0F, 30.0F, -15.0F, 15.0F, 0.1F, [&](float x, float y) {
-    return std::abs(y) < 2.5F && x >= 24.25F && x < 26.75F ? face(24.25F)(x, y) : 0.0F;
+    return std::abs(y) < 2.5F && x >= 24.25F && x < 26.0F ? face(24.25F, 2.75F)(x, y) : 0.0F;
   });
-  const auto r = build(rock, {0.0, 0.0, 3.0});
-  EXPECT_EQ(r->stats().cells_toe_layer, 0U);
+  EXPECT_EQ(build(rock, {0.0, 0.0, 3.0})->stats().cells_toe_layer, 0U);
 }
 
 // The survey's far end: the road ahead seen in one point per cell, a strip three cells wide

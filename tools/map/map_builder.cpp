@@ -771,7 +771,10 @@ void MapBuilder::Impl::toe_layers() {
         if (it == cell_index.end()) continue;
         const Cell& nb = cells[it->second];
         falls = falls || nb.zlow < cl.zlow - config.max_step;
-        rises = rises || (nb.zlow > cl.zlow + config.max_step && comp[it->second] >= 0 &&
+        // A face: steeper than a step plus kFaceGrade per metre (a wall, a cut; a dumped berm's
+        // rounded foot reaches into the cell, and the live scan would take it for ground).
+        const double dist = config.cell * std::hypot(dx, dy);
+        rises = rises || (nb.zlow > cl.zlow + config.max_step + dist * kFaceGrade && comp[it->second] >= 0 &&
                           extent[static_cast<std::size_t>(comp[it->second])] >= kToeStructureExtent);
       }
     }

@@ -29,8 +29,8 @@ constexpr int kRidgeCells = 3;
 // or a rough floor's swell, as a bench's face or a cut is.
 constexpr double kFaceGrade = 1.0;
 // A cell at a toe takes a ground layer (toe_layers()) from this many points within the ground
-// band of its lowest, when the terrain rising beside it belongs to non-ground structure whose
-// extent reaches this far (m): a berm or a wall along the road, not a rock or a parked machine.
+// band of its lowest, when the face rising beside it belongs to non-ground structure whose
+// extent reaches this far (m): a wall along the road, not a rock or a parked machine.
 constexpr std::size_t kToeMinPoints = 3;
 constexpr float kToeStructureExtent = 20.0F;
 
@@ -719,15 +719,17 @@ void MapBuilder::Impl::extend_ground() {
 }
 
 void MapBuilder::Impl::toe_layers() {
-  // The cell at a berm's or a wall's toe holds the road's edge and the face's foot both: its
-  // lowest points lie level with the ground beside it, the rest climb the face. Non-ground as a
-  // whole, it read the live scan's road edge there (truth ground) as non-ground: 15-70 % of the
-  // in-road missed ground on narrow_curves and switchback_dust. It takes a ground layer: its
-  // points within the ground band of its lowest are ground (level: the 3x3 plane tilts with the
-  // face), the rest non-ground, and layer() makes it mixed. Only at terrain: the rising cells
-  // beside it must belong to structure that runs on (kToeStructureExtent). At an object standing
-  // on the ground (a rock, a parked machine) the cell stays non-ground, so the live scan does not
-  // judge the object's low part against the road.
+  // The cell at a wall's toe holds the road's edge and the face's foot both: its lowest points
+  // lie level with the ground beside it, the rest climb the face. Non-ground as a whole, it read
+  // the live scan's road edge there (truth ground) as non-ground: 15-72 % of the in-road missed
+  // ground on narrow_curves and switchback_dust. It takes a ground layer: its points within half
+  // the ground band of its lowest are ground (level: the 3x3 plane tilts with the face), the rest
+  // non-ground, and layer() makes it mixed. Only at a face (steeper than a step plus kFaceGrade
+  // per metre: a wall, a cut): a dumped berm's rounded foot reaches into the cell a few
+  // centimetres over the road, and the live scan read it as ground (docs/map.md). Only at
+  // terrain: the face must belong to structure that runs on (kToeStructureExtent); at an object
+  // standing on the ground (a rock, a parked machine) the cell stays non-ground, so the live scan
+  // does not judge the object's low part against the road.
   std::vector<int> comp(cells.size(), -1);
   std::vector<float> extent;  // per component of non-ground cells: its bounding box's longer side, m
   std::vector<std::uint32_t> stack, members;

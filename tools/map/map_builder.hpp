@@ -69,7 +69,7 @@ struct BuildStats {
   std::uint64_t cells_crest = 0;     ///< level cells before a crest, level with the ground beside them
   std::uint64_t cells_floor_side = 0; ///< ground crest rows flat by their floor side (a face falling away beside them)
   std::uint64_t cells_toe = 0;       ///< cells at a toe whose points all lie level with the ground beside them
-  std::uint64_t cells_toe_layer = 0; ///< cells at a berm's or a wall's toe given a ground layer under the face's foot
+  std::uint64_t cells_toe_layer = 0; ///< cells at a wall's toe given a ground layer under the face's foot
   std::uint64_t cells_undecided = 0; ///< cells seen in a few level points that no rule made ground: written unknown
   std::uint64_t packets_without_pose = 0, frames_without_pose = 0;
 };

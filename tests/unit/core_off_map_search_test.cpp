@@ -70,8 +70,8 @@ TEST(NearestInRings, NothingWithinReachIsZeroAndReachIsAsked) {
             0);
 }
 
-TEST(NearestInRings, TheFirstOfEquallyNearCellsInSearchOrderWins) {
-  // Every cell holds ground: ring 1's first side cell in search order, (0, -1), at 1 cell².
+TEST(NearestInRings, WithGroundEverywhereTheNearestIsASideNeighbour) {
+  // Every cell holds ground: a side neighbour of ring 1 (1 cell²), not its corner met first (2).
   int dx = 0, dy = 0;
   EXPECT_EQ(nearest_in_rings(
                 5, [](int, int) { return true; }, dx, dy),
